@@ -1,0 +1,125 @@
+"""The paper's force model as pure functions (paper body frame, about the centre of buoyancy).
+
+Body frame: x forward, y up, z starboard; origin at the centre of buoyancy (CB).
+Velocities nu = (u, v, w, p, q, r) in m/s and rad/s, expressed in that frame.
+A wrench is the 6-tuple (X, Y, Z, K, M, N) in N and N m about the CB.
+
+The functions are numba-compiled (``nopython``) so that the MuJoCo passive-force
+hook can call them without Python overhead; they are ordinary callables from
+Python as well and return plain tuples of floats.
+
+Conventions (``shared/MODEL_NOTES.md`` sections 3 and 7):
+
+* V = |(u, v, w)|, alpha = atan2(-v, u), beta = asin(-w / V) (the paper prints
+  asin(w / V); its own Fig. 6 numbers and the sign of Z'b and M'b need -w).
+* Rates enter as q_d * C * r' with r' = r L / V, written as 1/2 rho S L C V r so
+  that nothing is singular at V = 0.
+* Propeller thrust and torque use n |n| so that reversing the propeller reverses
+  the thrust.
+"""
+import math
+
+import numpy as np
+from numba import njit
+
+from hydro.layout import (D, KB, KDV, KN, KP, KQ, L, LB, MB, MDV, MP, MQ, NA, NDH, NR, RHO,
+                          S, X0, XN, YA, YDH, YR, ZB, ZDV, ZP, ZQ)
+
+_JIT = dict(cache=True, nogil=True)
+
+
+@njit(**_JIT)
+def flow_angles(u, v, w):
+    """Return (V, alpha, beta): speed in m/s, angle of attack and sideslip in rad.
+
+    At V = 0 both angles are 0.
+    """
+    V = math.sqrt(u * u + v * v + w * w)
+    if V <= 0.0:
+        return 0.0, 0.0, 0.0
+    alpha = math.atan2(-v, u)
+    s = -w / V
+    if s > 1.0:
+        s = 1.0
+    elif s < -1.0:
+        s = -1.0
+    return V, alpha, math.asin(s)
+
+
+@njit(**_JIT)
+def viscous_wrench(u, v, w, p, q, r, delta_h, delta_v, c):
+    """Viscous hydrodynamic force and moment F_HV, M_HV (paper eq. after (7)).
+
+    delta_h, delta_v: horizontal and vertical fin deflections in rad.
+    Returns (X, Y, Z, K, M, N) in N and N m about the CB, paper body frame.
+    """
+    V, alpha, beta = flow_angles(u, v, w)
+    half_rho_s = 0.5 * c[RHO] * c[S]
+    qd = half_rho_s * V * V  # dynamic pressure times area
+    qr = half_rho_s * V * c[L]  # q_d * L / V: multiplies a rate in rad/s
+    length = c[L]
+    X = qd * c[X0]
+    Y = qd * (c[YA] * alpha + c[YDH] * delta_h) + qr * c[YR] * r
+    Z = qd * (c[ZB] * beta + c[ZDV] * delta_v) + qr * (c[ZP] * p + c[ZQ] * q)
+    K = length * (qd * (c[KB] * beta + c[KDV] * delta_v) + qr * (c[KP] * p + c[KQ] * q))
+    M = length * (qd * (c[MB] * beta + c[MDV] * delta_v) + qr * (c[MP] * p + c[MQ] * q))
+    N = length * (qd * (c[NA] * alpha + c[NDH] * delta_h) + qr * c[NR] * r)
+    return X, Y, Z, K, M, N
+
+
+@njit(**_JIT)
+def propeller_wrench(n, c):
+    """Propeller thrust F_T and torque M_T for speed n in rev/s (paper frame, N and N m)."""
+    nn = c[RHO] * n * abs(n)
+    d4 = c[D] ** 4
+    return c[XN] * nn * d4, 0.0, 0.0, c[KN] * nn * d4 * c[D], 0.0, 0.0
+
+
+@njit(**_JIT)
+def hydrostatic_wrench(up_x, up_y, up_z, buoyancy, delta_b, c):
+    """Buoyancy B at the CB and bladder net buoyancy dB at (l_b, 0, 0).
+
+    (up_x, up_y, up_z): the earth's up direction (eta axis) as a unit vector in
+    the paper body frame. buoyancy, delta_b in N (positive up).
+    Gravity is not included: it acts on every mass at its own centre.
+    """
+    f = buoyancy + delta_b
+    lb = c[LB]
+    # moment of dB * up applied at (l_b, 0, 0): r x F
+    return (f * up_x, f * up_y, f * up_z,
+            0.0, -lb * delta_b * up_z, lb * delta_b * up_y)
+
+
+@njit(**_JIT)
+def hydro_wrench(u, v, w, p, q, r, up_x, up_y, up_z, delta_b, n, delta_h, delta_v, buoyancy,
+                 c, viscous, propeller, hydrostatic):
+    """Sum of the enabled terms: viscous, propeller, hydrostatic (paper frame)."""
+    X = Y = Z = K = M = N = 0.0
+    if viscous:
+        a = viscous_wrench(u, v, w, p, q, r, delta_h, delta_v, c)
+        X += a[0]; Y += a[1]; Z += a[2]; K += a[3]; M += a[4]; N += a[5]  # noqa: E702
+    if propeller:
+        a = propeller_wrench(n, c)
+        X += a[0]; K += a[3]  # noqa: E702
+    if hydrostatic:
+        a = hydrostatic_wrench(up_x, up_y, up_z, buoyancy, delta_b, c)
+        X += a[0]; Y += a[1]; Z += a[2]; K += a[3]; M += a[4]; N += a[5]  # noqa: E702
+    return X, Y, Z, K, M, N
+
+
+@njit(**_JIT)
+def munk_wrench(nu, added_mass):
+    """Added-mass Coriolis (Munk) wrench -C_A(nu) nu (Fossen 2011, eq. 6.43).
+
+    nu: (6,) body velocities; added_mass: (6, 6) symmetric M_A in the same frame.
+    Off by default in the paper's model (its coefficients already contain it).
+    """
+    a = added_mass @ nu
+    v = nu[:3]
+    w = nu[3:]
+    a1 = a[:3]
+    a2 = a[3:]
+    out = np.empty(6)
+    out[:3] = -np.cross(w, a1)
+    out[3:] = -np.cross(v, a1) - np.cross(w, a2)
+    return out

@@ -1,0 +1,296 @@
+"""Vehicle parameters: one YAML file with units and sources, loaded into typed objects.
+
+Every entry is ``{value, unit, source}``. Loading checks that no key is missing or
+unknown, that every unit is the expected one, that values are finite numbers, and
+that masses, lengths and inertias are physically possible. Errors name the key and
+the file; nothing is defaulted silently.
+"""
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+import yaml
+
+from hydro import layout
+from hydro.added_mass import added_mass_matrix
+from petrel_mj.errors import ParameterError
+
+from petrel_mj.resources import mjcf_path
+
+DEFAULT_VEHICLE = mjcf_path("petrel.yaml")
+
+CONTROL_NAMES = ("dB", "dlp", "delta_r", "n", "delta_h", "delta_v")
+
+# section -> key -> (unit, kind); kind: "scalar", "vec3", "range"; check: sign rule
+_SCHEMA: dict[str, dict[str, tuple[str, str, str]]] = {
+    "environment": {
+        "rho": ("kg/m^3", "scalar", "positive"),
+        "g": ("m/s^2", "scalar", "nonnegative"),
+    },
+    "geometry": {
+        "L": ("m", "scalar", "positive"),
+        "S": ("m^2", "scalar", "positive"),
+        "D": ("m", "scalar", "positive"),
+        "l_b": ("m", "scalar", "any"),
+    },
+    "roll_mass": {
+        "m": ("kg", "scalar", "positive"),
+        "l_rx": ("m", "scalar", "any"),
+        "l_rr": ("m", "scalar", "nonnegative"),
+        "J": ("kg*m^2", "vec3", "inertia"),
+    },
+    "pitch_mass": {
+        "m": ("kg", "scalar", "positive"),
+        "l_p": ("m", "scalar", "any"),
+        "J": ("kg*m^2", "vec3", "inertia"),
+    },
+    "main_mass": {
+        "m": ("kg", "scalar", "positive"),
+        "l_xh": ("m", "scalar", "any"),
+        "l_yh": ("m", "scalar", "any"),
+        "J": ("kg*m^2", "vec3", "inertia"),
+    },
+    "added_mass": {
+        "l11": ("kg", "scalar", "nonnegative"),
+        "l22": ("kg", "scalar", "nonnegative"),
+        "l33": ("kg", "scalar", "nonnegative"),
+        "l44": ("kg*m^2", "scalar", "nonnegative"),
+        "l55": ("kg*m^2", "scalar", "nonnegative"),
+        "l66": ("kg*m^2", "scalar", "nonnegative"),
+        "l26": ("kg*m", "scalar", "any"),
+        "l35": ("kg*m", "scalar", "any"),
+    },
+    "coefficients": {name: ("-", "scalar", "any") for name, unit in layout.NAMES if unit == "-"},
+    "controls": {
+        "dB": ("N", "range", "range"),
+        "dlp": ("m", "range", "range"),
+        "delta_r": ("rad", "range", "range"),
+        "n": ("rev/s", "range", "range"),
+        "delta_h": ("rad", "range", "range"),
+        "delta_v": ("rad", "range", "range"),
+    },
+    "servos": {
+        "pitch_kp": ("N/m", "scalar", "positive"),
+        "roll_kp": ("N*m/rad", "scalar", "positive"),
+        "fin_kp": ("N*m/rad", "scalar", "positive"),
+        "bandwidth": ("rad/s", "scalar", "positive"),
+        "propeller_kv": ("N*m*s/rad", "scalar", "positive"),
+        "appendage_mass": ("kg", "scalar", "positive"),
+    },
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class PointMass:
+    """A rigid mass: m in kg, J = principal moments about its own centre (paper axes), kg m^2."""
+
+    m: float
+    J: tuple[float, float, float]
+
+
+@dataclasses.dataclass(frozen=True)
+class VehicleParams:
+    """The validated vehicle. Lengths in m, paper body frame, origin at the CB."""
+
+    name: str
+    rho: float
+    g: float
+    L: float
+    S: float
+    D: float
+    l_b: float
+    roll_mass: PointMass
+    l_rx: float
+    l_rr: float
+    pitch_mass: PointMass
+    l_p: float
+    main_mass: PointMass
+    l_xh: float
+    l_yh: float
+    added: Mapping[str, float]
+    coefficients: Mapping[str, float]
+    control_ranges: Mapping[str, tuple[float, float]]
+    servos: Mapping[str, float]
+    source: str = "<dict>"
+    raw: Mapping[str, Any] = dataclasses.field(default=None, repr=False, compare=False)
+
+    @property
+    def mass(self) -> float:
+        """Total mass m = m_r + m_p + m_h in kg."""
+        return self.roll_mass.m + self.pitch_mass.m + self.main_mass.m
+
+    def hydro_vector(self) -> np.ndarray:
+        """The packed coefficient vector of :mod:`hydro.layout`."""
+        c = np.zeros(layout.SIZE)
+        scalars = {"rho": self.rho, "L": self.L, "S": self.S, "D": self.D, "l_b": self.l_b}
+        for name, _unit in layout.NAMES:
+            c[layout.INDEX[name]] = scalars[name] if name in scalars else self.coefficients[name]
+        return c
+
+    def added_mass_matrix(self) -> np.ndarray:
+        """M_A (6x6, paper body frame)."""
+        a = self.added
+        return added_mass_matrix(a["l11"], a["l22"], a["l33"], a["l44"], a["l55"], a["l66"],
+                                 a["l26"], a["l35"])
+
+    def with_overrides(self, overrides: Mapping[str, Any]) -> "VehicleParams":
+        """A copy with values replaced by path, e.g. ``{"coefficients.Ya": 11}``.
+
+        Unknown paths raise :class:`ParameterError`; the result is validated again.
+        """
+        raw = copy.deepcopy(dict(self.raw))
+        for path, value in overrides.items():
+            parts = path.split(".")
+            if len(parts) != 2 or parts[0] not in _SCHEMA or parts[1] not in _SCHEMA[parts[0]]:
+                raise ParameterError(f"{self.source}: unknown parameter path '{path}' "
+                                     f"(use section.key, e.g. coefficients.Ya)")
+            raw[parts[0]][parts[1]]["value"] = value
+        return from_dict(raw, source=f"{self.source} with overrides {dict(overrides)}")
+
+
+def _fail(source: str, key: str, message: str):
+    raise ParameterError(f"{source}: '{key}': {message}")
+
+
+def _number(source, key, value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        _fail(source, key, f"expected a number, got {value!r} ({type(value).__name__})")
+    value = float(value)
+    if not math.isfinite(value):
+        _fail(source, key, f"value {value} is not finite")
+    return value
+
+
+def _check_entry(source, key, entry, unit, kind, rule):
+    if not isinstance(entry, Mapping):
+        _fail(source, key, f"expected a mapping {{value, unit, source}}, got {entry!r}")
+    fields = set(entry)
+    missing = {"value", "unit", "source"} - fields
+    if missing:
+        _fail(source, key, f"missing field(s) {sorted(missing)}")
+    extra = fields - {"value", "unit", "source"}
+    if extra:
+        _fail(source, key, f"unknown field(s) {sorted(extra)}")
+    if entry["unit"] != unit:
+        _fail(source, key, f"unit must be '{unit}', got '{entry['unit']}'")
+    value = entry["value"]
+    if kind == "scalar":
+        x = _number(source, key, value)
+        if rule == "positive" and not x > 0:
+            _fail(source, key, f"must be > 0, got {x}")
+        if rule == "nonnegative" and x < 0:
+            _fail(source, key, f"must be >= 0, got {x}")
+        return x
+    size = 3 if kind == "vec3" else 2
+    if not isinstance(value, (list, tuple)) or len(value) != size:
+        _fail(source, key, f"expected a list of {size} numbers, got {value!r}")
+    xs = tuple(_number(source, f"{key}[{i}]", v) for i, v in enumerate(value))
+    if kind == "range":
+        if not xs[0] < xs[1]:
+            _fail(source, key, f"range must have low < high, got {list(xs)}")
+        return xs
+    if min(xs) <= 0:
+        _fail(source, key, f"principal moments of inertia must be > 0, got {list(xs)}")
+    a, b, c = xs
+    if a + b < c or b + c < a or a + c < b:
+        _fail(source, key, f"principal moments {list(xs)} violate the triangle inequality")
+    return xs
+
+
+def from_dict(raw: Mapping[str, Any], source: str = "<dict>") -> VehicleParams:
+    """Validate a parsed vehicle mapping and build :class:`VehicleParams`."""
+    if not isinstance(raw, Mapping):
+        raise ParameterError(f"{source}: expected a mapping at the top level, got {type(raw).__name__}")
+    sections = set(raw) - {"name"}
+    for missing in sorted(set(_SCHEMA) - sections):
+        _fail(source, missing, "missing section")
+    for unknown in sorted(sections - set(_SCHEMA)):
+        _fail(source, unknown, f"unknown section (expected one of {sorted(_SCHEMA)})")
+    values: dict[str, dict[str, Any]] = {}
+    for section, keys in _SCHEMA.items():
+        body = raw[section]
+        if not isinstance(body, Mapping):
+            _fail(source, section, f"expected a mapping, got {body!r}")
+        for missing in sorted(set(keys) - set(body)):
+            _fail(source, f"{section}.{missing}", "missing key")
+        for unknown in sorted(set(body) - set(keys)):
+            _fail(source, f"{section}.{unknown}", f"unknown key (expected one of {sorted(keys)})")
+        values[section] = {k: _check_entry(source, f"{section}.{k}", body[k], *spec)
+                           for k, spec in keys.items()}
+    name = raw.get("name", "vehicle")
+    if not isinstance(name, str):
+        _fail(source, "name", f"expected a string, got {name!r}")
+    ctl = values["controls"]
+    for key in CONTROL_NAMES:
+        lo, hi = ctl[key]
+        if not lo <= 0.0 <= hi:
+            _fail(source, f"controls.{key}", f"range {[lo, hi]} must contain 0 (the neutral setting)")
+    params = VehicleParams(
+        name=name,
+        rho=values["environment"]["rho"],
+        g=values["environment"]["g"],
+        L=values["geometry"]["L"],
+        S=values["geometry"]["S"],
+        D=values["geometry"]["D"],
+        l_b=values["geometry"]["l_b"],
+        roll_mass=PointMass(values["roll_mass"]["m"], values["roll_mass"]["J"]),
+        l_rx=values["roll_mass"]["l_rx"],
+        l_rr=values["roll_mass"]["l_rr"],
+        pitch_mass=PointMass(values["pitch_mass"]["m"], values["pitch_mass"]["J"]),
+        l_p=values["pitch_mass"]["l_p"],
+        main_mass=PointMass(values["main_mass"]["m"], values["main_mass"]["J"]),
+        l_xh=values["main_mass"]["l_xh"],
+        l_yh=values["main_mass"]["l_yh"],
+        added=dict(values["added_mass"]),
+        coefficients=dict(values["coefficients"]),
+        control_ranges=dict(ctl),
+        servos=dict(values["servos"]),
+        source=source,
+        raw=copy.deepcopy(dict(raw)),
+    )
+    if 5 * params.servos["appendage_mass"] >= params.main_mass.m:
+        _fail(source, "servos.appendage_mass", "five appendages must weigh less than main_mass.m")
+    eig = np.linalg.eigvalsh(params.added_mass_matrix())
+    if eig.min() < 0:
+        _fail(source, "added_mass", f"M_A must be positive semi-definite; smallest eigenvalue {eig.min():.4g}")
+    return params
+
+
+def load(path: str | Path | None = None) -> VehicleParams:
+    """Load and validate a vehicle YAML file (default: the paper's PETREL)."""
+    path = Path(path) if path is not None else DEFAULT_VEHICLE
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ParameterError(f"{path}: cannot read vehicle file: {exc.strerror or exc}") from None
+    try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ParameterError(f"{path}: not valid YAML: {exc}") from None
+    return from_dict(raw, source=str(path))
+
+
+def control_vector(controls: Mapping[str, float], params: VehicleParams) -> dict[str, float]:
+    """Validate a mapping of control name to value (Table I units); fill unspecified with 0."""
+    from petrel_mj.errors import ControlError
+
+    out = {name: 0.0 for name in CONTROL_NAMES}
+    for name, value in controls.items():
+        if name not in out:
+            raise ControlError(f"unknown control '{name}' (valid: {', '.join(CONTROL_NAMES)})")
+        try:
+            x = float(value)
+        except (TypeError, ValueError):
+            raise ControlError(f"control '{name}': expected a number, got {value!r}") from None
+        if not math.isfinite(x):
+            raise ControlError(f"control '{name}': value {value!r} is not finite")
+        lo, hi = params.control_ranges[name]
+        if not lo <= x <= hi:
+            raise ControlError(f"control '{name}' = {x:g} is outside its range [{lo:g}, {hi:g}] (Table I)")
+        out[name] = x
+    return out

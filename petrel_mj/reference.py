@@ -1,0 +1,146 @@
+"""Independent reference solver: the paper's eq. (8) in the paper frame, integrated with scipy.
+
+This is a separate implementation of the vehicle's dynamics, sharing nothing with the
+MuJoCo model but the parameter file and the force formulas of :mod:`hydro`:
+Newton-Euler equations of a rigid body about the centre of buoyancy with its centre of
+gravity offset (the m x_G, m y_G, J_xy ... terms of eq. 8), the added-mass matrix M_A
+on the acceleration side, Cardan-angle kinematics (eq. 6, 7, with the psi-dot typo
+corrected), and quasi-static internal masses: the roll and pitch masses sit where the
+controls put them and move with the hull (the paper's assumption).
+
+State y = (xi, eta, zeta, phi, theta, psi, u, v, w, p, q, r), SI units and radians.
+"""
+from __future__ import annotations
+
+import math
+from typing import Mapping
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from hydro.forces import hydro_wrench, munk_wrench
+from petrel_mj import frames
+from petrel_mj.params import VehicleParams, control_vector, load
+from petrel_mj.sim import STATE_COLUMNS
+
+
+def _parallel(mass, r):
+    r = np.asarray(r, float)
+    return mass * (r @ r * np.eye(3) - np.outer(r, r))
+
+
+def _rot_x(angle):
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def mass_properties(params: VehicleParams, dlp: float, delta_r: float):
+    """Total mass (kg), centre of gravity R_G (m) and inertia J_B about the CB (kg m^2).
+
+    Paper body frame. Eq. (3) and the parallel-axis theorem; the roll mass's own inertia
+    turns with its pendulum (about body x). Fins and propeller are part of the main mass.
+    """
+    r_r = np.array([params.l_rx, params.l_rr * math.cos(delta_r), params.l_rr * math.sin(delta_r)])
+    r_p = np.array([params.l_p + dlp, 0.0, 0.0])
+    r_h = np.array([params.l_xh, params.l_yh, 0.0])
+    rx = _rot_x(delta_r)
+    parts = ((params.roll_mass, r_r, rx @ np.diag(params.roll_mass.J) @ rx.T),
+             (params.pitch_mass, r_p, np.diag(params.pitch_mass.J)),
+             (params.main_mass, r_h, np.diag(params.main_mass.J)))
+    m = sum(part.m for part, _, _ in parts)
+    r_g = sum(part.m * r for part, r, _ in parts) / m
+    j_b = sum(own + _parallel(part.m, r) for part, r, own in parts)
+    return m, r_g, j_b
+
+
+def cardan_rates(phi, theta, p, q, r):
+    """(phi_dot, theta_dot, psi_dot) from body rates (eq. 7; psi_dot sign as MODEL_NOTES 1)."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    psi_dot = (q * cf - r * sf) / math.cos(theta)
+    return p - psi_dot * math.sin(theta), q * sf + r * cf, psi_dot
+
+
+class ReferenceModel:
+    """The paper's model for one vehicle and one constant control setting.
+
+    Args:
+        params: vehicle (default: the paper's PETREL).
+        controls: Table I controls by name (unspecified are 0).
+        munk: include added-mass Coriolis terms -C_A(nu) nu (off in the paper).
+        viscous, propeller, hydrostatic: switch the force terms (for tests).
+        gravity: include weight (and buoyancy, which is tied to it: B = m g).
+    """
+
+    def __init__(self, params: VehicleParams | None = None, controls: Mapping | None = None, *,
+                 munk=False, viscous=True, propeller=True, hydrostatic=True):
+        self.params = params if params is not None else load()
+        self.controls = control_vector(controls or {}, self.params)
+        self.flags = (viscous, propeller, hydrostatic)
+        self.munk = munk
+        ctl = self.controls
+        self.m, self.r_g, self.j_b = mass_properties(self.params, ctl["dlp"], ctl["delta_r"])
+        s = np.array([[0, -self.r_g[2], self.r_g[1]], [self.r_g[2], 0, -self.r_g[0]],
+                      [-self.r_g[1], self.r_g[0], 0]])
+        m_rb = np.block([[self.m * np.eye(3), -self.m * s], [self.m * s, self.j_b]])
+        self.added_mass = self.params.added_mass_matrix()
+        self.mass_matrix = m_rb + self.added_mass
+        self._inverse = np.linalg.inv(self.mass_matrix)
+        self._c = self.params.hydro_vector()
+        self.weight = self.m * self.params.g
+        self.buoyancy = self.weight  # neutral hull; the bladder adds dB
+
+    def wrench(self, angles, nu):
+        """External wrench about the CB (paper body frame): hydro, bladder, weight, buoyancy."""
+        phi, theta, psi = angles
+        R = frames.cardan_matrix(phi, theta, psi)
+        up = R[1, :]  # earth's eta axis in body coordinates: R^T e_eta
+        ctl = self.controls
+        w = np.array(hydro_wrench(nu[0], nu[1], nu[2], nu[3], nu[4], nu[5], up[0], up[1], up[2],
+                                  ctl["dB"], ctl["n"], ctl["delta_h"], ctl["delta_v"],
+                                  self.buoyancy, self._c, *self.flags))
+        if self.flags[2]:
+            f_g = -self.weight * up
+            w[:3] += f_g
+            w[3:] += np.cross(self.r_g, f_g)
+        if self.munk:
+            w += munk_wrench(np.ascontiguousarray(nu), self.added_mass)
+        return w
+
+    def rigid_body_bias(self, nu):
+        """Coriolis and centripetal terms of a rigid body about the CB with its CG at R_G."""
+        v, om = nu[:3], nu[3:]
+        m, r_g = self.m, self.r_g
+        lin = m * (np.cross(om, v) + np.cross(om, np.cross(om, r_g)))
+        ang = np.cross(om, self.j_b @ om) + m * np.cross(r_g, np.cross(om, v))
+        return np.concatenate([lin, ang])
+
+    def derivative(self, t, y):
+        """dy/dt for y = (xi, eta, zeta, phi, theta, psi, u, v, w, p, q, r)."""
+        angles, nu = y[3:6], y[6:12]
+        R = frames.cardan_matrix(*angles)
+        pos_dot = R @ nu[:3]
+        ang_dot = cardan_rates(angles[0], angles[1], nu[3], nu[4], nu[5])
+        nu_dot = self._inverse @ (self.wrench(angles, nu) - self.rigid_body_bias(nu))
+        return np.concatenate([pos_dot, ang_dot, nu_dot])
+
+    def kinetic_energy(self, nu):
+        """1/2 nu^T (M_RB + M_A) nu in J."""
+        nu = np.asarray(nu, float)
+        return 0.5 * nu @ self.mass_matrix @ nu
+
+    def simulate(self, duration: float, sample: float = 1.0, *, u0: float = 0.001, y0=None,
+                 rtol: float = 1e-9, atol: float = 1e-11, method: str = "LSODA") -> np.ndarray:
+        """Integrate from rest (surge u0) or ``y0``; rows as :data:`STATE_COLUMNS`."""
+        if y0 is None:
+            y0 = np.zeros(12)
+            y0[6] = u0
+        nsamples = int(round(duration / sample))
+        t_eval = np.arange(nsamples + 1) * sample
+        sol = solve_ivp(self.derivative, (0.0, t_eval[-1]), np.asarray(y0, float), method=method,
+                        t_eval=t_eval, rtol=rtol, atol=atol)
+        if not sol.success:
+            raise RuntimeError(f"reference solver failed: {sol.message}")
+        return np.column_stack([sol.t, sol.y.T])
+
+
+assert len(STATE_COLUMNS) == 13
