@@ -136,7 +136,8 @@ class Simulation:
     def run(self, duration: float, sample: float = 1.0, progress=None) -> np.ndarray:
         """Step for ``duration`` s and return paper states every ``sample`` s (first row: now).
 
-        ``sample`` must be a whole number of time steps. ``progress`` is a callable
+        ``sample`` must be a whole number of time steps. The heading psi is unwrapped
+        along the run, so a helix shows its accumulated turn. ``progress`` is a callable
         taking the number of seconds just simulated (for a progress bar), or None.
         """
         per = sample / self.timestep
@@ -154,4 +155,5 @@ class Simulation:
             rows[k] = self.paper_state()
             if progress is not None:
                 progress(sample)
+        rows[:, 6] = np.unwrap(rows[:, 6])  # continuous heading (assumes < pi per sample)
         return rows

@@ -1,0 +1,225 @@
+"""Command line: ``petrel-mj simulate`` and ``petrel-mj experiment``.
+
+Bad input (unknown control, value outside Table I, NaN, unreadable vehicle file,
+output not writable) prints one line ``petrel-mj: error: ...`` and exits with 2.
+Output files are written to a temporary file beside the target and renamed, so a
+failed or interrupted run never replaces a good file.
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import math
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+from petrel_mj.errors import PetrelError
+
+EXIT_USAGE = 2
+
+
+class CliError(PetrelError):
+    """A command-line problem worth one line."""
+
+
+def parse_controls(text: str) -> dict[str, float]:
+    """'dB=7,dlp=0.1' -> {'dB': 7.0, 'dlp': 0.1} (names and ranges checked later)."""
+    out: dict[str, float] = {}
+    for token in filter(None, (t.strip() for t in text.split(","))):
+        name, sep, value = token.partition("=")
+        if not sep or not name.strip():
+            raise CliError(f"--controls: '{token}' is not NAME=VALUE")
+        name = name.strip()
+        if name in out:
+            raise CliError(f"--controls: '{name}' given twice")
+        try:
+            out[name] = float(value)
+        except ValueError:
+            raise CliError(f"--controls: '{name}={value}': value is not a number") from None
+    return out
+
+
+def _positive(name):
+    def convert(text):
+        try:
+            x = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got '{text}'") from None
+        if not (math.isfinite(x) and x > 0):
+            raise argparse.ArgumentTypeError(f"{name} must be a positive number, got '{text}'")
+        return x
+    return convert
+
+
+def _finite(text):
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got '{text}'") from None
+    if not math.isfinite(x):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got '{text}'")
+    return x
+
+
+@contextlib.contextmanager
+def atomic_output(path: Path):
+    """Yield a temporary file beside ``path``; rename it over ``path`` only on success."""
+    path = Path(path)
+    directory = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise CliError(f"output '{path}' is a directory")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    except OSError as exc:
+        raise CliError(f"cannot write output '{path}': {exc.strerror or exc}") from None
+    try:
+        with os.fdopen(fd, "w", newline="") as handle:
+            yield handle
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+class _Progress:
+    """A tqdm bar on a terminal, nothing in a pipe."""
+
+    def __init__(self, total: float, desc: str):
+        self.bar = None
+        if sys.stderr.isatty():
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, desc=desc, unit="sim s", leave=False,
+                            bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} sim s [{elapsed}<{remaining}]")
+
+    def __call__(self, seconds: float):
+        if self.bar is not None:
+            self.bar.update(seconds)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _load_vehicle(path):
+    from petrel_mj.params import load
+
+    return load(path)
+
+
+def cmd_simulate(args) -> int:
+    import numpy as np
+
+    from petrel_mj.experiments import simulate
+    from petrel_mj.params import control_vector
+    from petrel_mj.sim import STATE_COLUMNS
+
+    params = _load_vehicle(args.vehicle)
+    controls = control_vector(parse_controls(args.controls), params)
+    if args.engine == "mujoco" and abs(args.sample / args.dt - round(args.sample / args.dt)) > 1e-6:
+        raise CliError(f"--sample {args.sample} must be a whole number of --dt {args.dt} steps")
+    with atomic_output(Path(args.output)) as handle:
+        progress = _Progress(args.duration, "simulate")
+        try:
+            rows = simulate(params, controls, args.duration, engine=args.engine, timestep=args.dt,
+                            sample=args.sample, u0=args.u0, progress=progress)
+        finally:
+            progress.close()
+        handle.write(",".join(STATE_COLUMNS) + "\n")
+        np.savetxt(handle, rows, delimiter=",", fmt="%.10g")
+    print(f"wrote {len(rows)} rows to {args.output}", file=sys.stderr)
+    return 0
+
+
+def _format(x):
+    return "-" if x is None else f"{x:.4g}"
+
+
+def cmd_experiment(args) -> int:
+    from petrel_mj.experiments import EXPERIMENTS, run_experiment
+
+    params = _load_vehicle(args.vehicle)
+    exp = EXPERIMENTS[args.name]
+    progress = _Progress(exp.duration, args.name)
+    try:
+        _rows, metrics, paper = run_experiment(args.name, params=params, engine=args.engine,
+                                               timestep=args.dt, progress=progress)
+    finally:
+        progress.close()
+    keys = (["diameter_m", "period_s", "rise_per_turn_m"] if exp.helix else ["speed"]) + \
+        ["u", "v", "w", "q", "alpha", "beta"]
+    if args.json:
+        out = {k: metrics[k] for k in keys}
+        out["paper"] = paper
+        out["experiment"] = exp.name
+        out["engine"] = args.engine
+        print(json.dumps(out, indent=2))
+        return 0
+    print(f"{exp.name} ({exp.figure}), engine {args.engine}, controls "
+          + ", ".join(f"{k}={v:g}" for k, v in exp.controls.items()))
+    print(f"{'metric':<18}{'paper':>12}{'simulated':>12}{'difference':>12}")
+    for k in keys:
+        ref = paper.get(k)
+        sim = metrics[k]
+        if ref is None:
+            diff = "-"
+        elif k == "alpha" and exp.name == "helix-rudder":
+            diff = f"{100 * (abs(sim) - abs(ref)) / abs(ref):+.1f} % (|a|)"
+        else:
+            diff = f"{100 * (sim - ref) / abs(ref):+.1f} %" if ref else "-"
+        print(f"{k:<18}{_format(ref):>12}{_format(sim):>12}{diff:>12}")
+    if exp.helix:
+        print("period and rise are per full turn; the paper prints half turns: "
+              f"{paper['period_s'] / 2:g} s and {paper['rise_per_turn_m'] / 2:g} m")
+    if exp.note:
+        print(f"note: {exp.note}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from petrel_mj.experiments import EXPERIMENTS
+    from petrel_mj.model import DEFAULT_TIMESTEP
+
+    parser = argparse.ArgumentParser(prog="petrel-mj", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("simulate", help="constant-control run, written as CSV in paper frames")
+    p.add_argument("--controls", default="", help="e.g. dB=7,dlp=0.1,delta_v=0.7 (Table I units)")
+    p.add_argument("--duration", type=_positive("--duration"), required=True, help="seconds")
+    p.add_argument("--output", required=True, help="CSV file")
+    p.add_argument("--vehicle", default=None, help="vehicle YAML (default: the paper's PETREL)")
+    p.add_argument("--dt", type=_positive("--dt"), default=DEFAULT_TIMESTEP, help="MuJoCo step, s")
+    p.add_argument("--sample", type=_positive("--sample"), default=1.0, help="output interval, s")
+    p.add_argument("--engine", choices=["mujoco", "reference"], default="mujoco")
+    p.add_argument("--u0", type=_finite, default=0.001, help="initial surge speed, m/s")
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("experiment", help="replay a paper experiment, paper against simulation")
+    p.add_argument("name", choices=list(EXPERIMENTS))
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--vehicle", default=None)
+    p.add_argument("--engine", choices=["mujoco", "reference"], default="mujoco")
+    p.add_argument("--dt", type=_positive("--dt"), default=DEFAULT_TIMESTEP)
+    p.set_defaults(func=cmd_experiment)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except (PetrelError, ValueError) as exc:
+        print(f"petrel-mj: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("petrel-mj: interrupted; no output was replaced", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
