@@ -1,0 +1,67 @@
+#!/usr/bin/env python
+"""Benchmark: bare mj_step against the coupled PETREL model, and the 2000 s roll helix.
+
+Prints steps per second of (a) bare ``mj_step`` on the compiled PETREL model with no
+passive hook, (b) the same model with the hydrodynamics hook, their ratio (target:
+>= 0.5), for implicitfast and RK4, and the wall time of the 2000 s roll-mass helix
+(Fig. 5) with the MuJoCo engine and the scipy reference solver. All ratios are
+taken within one run on one machine. Medians of ``--repeats`` timings.
+"""
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import time
+
+import mujoco
+import numpy as np
+
+from petrel_mj import Simulation, hook
+from petrel_mj.experiments import EXPERIMENTS, simulate
+from petrel_mj.params import load
+
+HELIX = EXPERIMENTS["helix-roll"]
+
+
+def steps_per_second(sim: Simulation, nsteps: int, repeats: int) -> float:
+    m, d = sim.model, sim.data
+    rates = []
+    for _ in range(repeats):
+        sim.reset(HELIX.controls)
+        t0 = time.perf_counter()
+        for _ in range(nsteps):
+            mujoco.mj_step(m, d)
+        rates.append(nsteps / (time.perf_counter() - t0))
+    return statistics.median(rates)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=20000)
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args()
+    params = load()
+    print(f"petrel-mj benchmark: mujoco {mujoco.__version__}, numpy {np.__version__}, "
+          f"{platform.processor() or platform.machine()}, python {platform.python_version()}")
+    print(f"{'integrator':<14}{'dt (s)':>8}{'bare steps/s':>16}{'coupled steps/s':>18}{'ratio':>8}")
+    for integrator, dt in (("implicitfast", 0.02), ("rk4", 0.02)):
+        sim = Simulation(params, timestep=dt, integrator=integrator)
+        hook.uninstall()
+        bare = steps_per_second(sim, args.steps, args.repeats)
+        hook.install()
+        coupled = steps_per_second(sim, args.steps, args.repeats)
+        print(f"{integrator:<14}{dt:>8g}{bare:>16,.0f}{coupled:>18,.0f}{coupled / bare:>8.2f}")
+
+    print(f"\nroll-mass helix (Fig. 5), {HELIX.duration:g} s simulated, 1 s samples")
+    for engine in ("mujoco", "reference"):
+        walls = []
+        for _ in range(max(1, args.repeats // 2)):
+            t0 = time.perf_counter()
+            rows = simulate(params, HELIX.controls, HELIX.duration, engine=engine)
+            walls.append(time.perf_counter() - t0)
+        print(f"  {engine:<10} wall {statistics.median(walls):7.3f} s   final u = {rows[-1, 7]:.5f} m/s")
+
+
+if __name__ == "__main__":
+    main()

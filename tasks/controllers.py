@@ -1,0 +1,328 @@
+"""Baseline controllers that solve each task, and an episode runner.
+
+Controllers read the vehicle state through the task's ``Physics`` getters (full
+state feedback, as an on-board estimator would give) and return the action vector
+in the task's ``actuated`` order. Each keeps the numbers its task is judged by
+(``metrics()``), next to the paper's figure where the paper has one.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from petrel_mj.experiments import eq11_speed
+from petrel_mj.reference import mass_properties
+from tasks.suite import (BLADDER_500CC, DepthHold, Helix, ModeSwitch, PitchStep, Profile,
+                         TurnEstimator, TurningCircle, Waypoint, horizontal, wrap_angle)
+
+
+def pitch_feedforward(params, theta, speed):
+    """Elevator angle that holds pitch ``theta`` in level thrust flight at ``speed`` (m/s).
+
+    From eq. (10) with dB = 0, x_G = 0 and alpha = -Y'dh dh / Y'a: the hydrodynamic
+    moment q_d L dh (N'dh - N'a Y'dh / Y'a) balances the restoring moment W h sin(theta)
+    of the centre of gravity a depth h below the centre of buoyancy.
+    """
+    c = params.coefficients
+    m, r_g, _ = mass_properties(params, 0.0, 0.0)
+    restoring = m * params.g * (-r_g[1])
+    qd = 0.5 * params.rho * speed ** 2 * params.S
+    authority = qd * params.L * (c["Ndh"] - c["Na"] * c["Ydh"] / c["Ya"])
+    return restoring * math.sin(theta) / authority
+
+
+class Controller:
+    """Base: ``action = controller(timestep)``; ``metrics()`` after the episode."""
+
+    def __init__(self, env):
+        self.env = env
+        self.task = env.task
+        self.physics = env.physics
+        self.params = self.task.params
+        self.log = []
+
+    def reset(self):
+        self.log = []
+
+    def __call__(self, timestep) -> np.ndarray:
+        raise NotImplementedError
+
+    def record(self):
+        p = self.physics
+        self.log.append(np.concatenate([[p.data.time], p.position(), p.cardan_angles(),
+                                        p.body_velocities()]))
+
+    def metrics(self) -> dict:
+        return {}
+
+    def paper(self) -> dict:
+        return {}
+
+
+class PitchStepBaseline(Controller):
+    """The paper's Fig. 4 experiment: hold the elevator at the angle that trims the command."""
+
+    def __call__(self, timestep):
+        self.record()
+        speed = eq11_speed(self.params, self.task.config["rpm"] / 60.0)
+        dh = pitch_feedforward(self.params, self.task.target_pitch, speed)
+        return np.array([dh])
+
+    def metrics(self):
+        log = np.array(self.log)
+        theta = log[:, 5]
+        sign = math.copysign(1.0, self.task.target_pitch)
+        final = float(np.mean(theta[-max(5, len(theta) // 10):]))
+        peak = float(np.max(sign * theta)) * sign
+        return {"final_pitch": final, "peak_pitch": peak,
+                "overshoot_percent": 100.0 * (abs(peak) - abs(final)) / abs(final),
+                "target_pitch": self.task.target_pitch}
+
+    def paper(self):
+        return {"overshoot_percent": "none with wings, visible without (Fig. 4)"}
+
+
+class HelixBaseline(Controller):
+    """Turn-rate control: feedforward from a linear steering gain plus integral action.
+
+    The commanded turn rate is 2 V_h / D_target from the measured horizontal speed.
+    """
+
+    GAINS = {"rudder": (29.0, 100.0), "roll": (570.0, 400.0)}  # (s, integral time s)
+
+    def reset(self):
+        super().reset()
+        self.integral = 0.0
+
+    def __call__(self, timestep):
+        self.record()
+        p = self.physics
+        psi_dot, v_h, _ = TurnEstimator.instant(p)
+        k, ti = self.GAINS[self.task.steer]
+        dt = self.task.control_timestep
+        command = 2.0 * v_h / self.task.target_diameter
+        error = command - psi_dot
+        lo, hi = self.task._lo[0], self.task._hi[0]
+        out = k * (command + self.integral / ti)
+        if lo < out < hi or (out >= hi and error < 0) or (out <= lo and error > 0):
+            self.integral += error * dt  # no wind-up at the limits
+        return np.array([np.clip(k * (command + self.integral / ti), lo, hi)])
+
+    def metrics(self):
+        est = self.task.estimator
+        return {"turning_diameter_m": est.diameter, "target_diameter_m": self.task.target_diameter,
+                "rise_per_turn_m": est.rise_per_turn,
+                "period_s": 2 * math.pi / abs(est.turn_rate) if est.turn_rate else math.inf}
+
+    def paper(self):
+        return {"turning_diameter_m": 44.3 if self.task.steer == "roll" else 12.5}
+
+
+class TurningCircleBaseline(Controller):
+    """The pool's swerve test: rudder held at ``angle`` (30 deg)."""
+
+    def __init__(self, env, angle=math.radians(30.0)):
+        super().__init__(env)
+        self.angle = angle
+
+    def __call__(self, timestep):
+        self.record()
+        return np.array([self.angle])
+
+    def metrics(self):
+        return {"turning_diameter_m": self.task.estimator.diameter}
+
+    def paper(self):
+        return {"turning_diameter_m": 40.0}
+
+
+class ProfileBaseline(Controller):
+    """Glide state machine: dive with -500 cc and the mass forward, climb with +500 cc and it aft."""
+
+    def __init__(self, env, shift=0.15):
+        super().__init__(env)
+        self.shift = shift
+        self.delta_b = self.params.rho * self.params.g * BLADDER_500CC
+
+    def reset(self):
+        super().reset()
+        self.diving = True
+        self.turns = []  # (time s, depth m, "bottom"|"surface")
+
+    def __call__(self, timestep):
+        self.record()
+        p = self.physics
+        depth = p.depth()
+        if self.diving and depth >= self.task.config["bottom"]:
+            self.diving = False
+            self.turns.append((p.data.time, depth, "bottom"))
+        elif not self.diving and depth <= self.task.config["surface"]:
+            self.diving = True
+            self.turns.append((p.data.time, depth, "surface"))
+        if self.diving:
+            return np.array([-self.delta_b, self.shift])
+        return np.array([self.delta_b, -self.shift])
+
+    def metrics(self):
+        log = np.array(self.log)
+        depth = -log[:, 2]
+        t = log[:, 0]
+        first = next((tt for tt, d, kind in self.turns if kind == "bottom"), math.nan)
+        glide = np.abs(np.gradient(depth, t))
+        moving = glide > 0.05
+        return {"time_to_bottom_s": first - t[0], "vertical_speed_m_s": float(np.median(glide[moving])),
+                "pitch_deg": float(np.degrees(np.median(np.abs(log[moving, 5])))),
+                "max_depth_m": float(depth.max()), "turns": len(self.turns)}
+
+    def paper(self):
+        return {"time_to_bottom_s": 120.0, "vertical_speed_m_s": 0.18, "pitch_deg": 33.0}
+
+
+class DepthLaw:
+    """Depth keeping on the elevator: depth error -> pitch command -> elevator (cascade).
+
+    Outer loop: theta_cmd = -clip(kz (z_target - z) + kv eta_dot, theta_max); inner loop:
+    dh = feedforward(theta_cmd) + k_theta (theta_cmd - theta) - k_r r.
+    """
+
+    def __init__(self, params, target, kz=0.08, kv=0.6, theta_max=0.35, k_theta=1.0, k_r=2.0):
+        self.params, self.target = params, target
+        self.kz, self.kv, self.theta_max, self.k_theta, self.k_r = kz, kv, theta_max, k_theta, k_r
+
+    def __call__(self, physics):
+        depth = physics.depth()
+        eta_dot = physics.earth_velocity()[1]
+        theta = physics.cardan_angles()[1]
+        r = physics.body_velocities()[5]
+        theta_cmd = -float(np.clip(self.kz * (self.target - depth) + self.kv * eta_dot,
+                                   -self.theta_max, self.theta_max))
+        speed = max(physics.speed(), 0.3)
+        dh = pitch_feedforward(self.params, theta_cmd, speed)
+        return dh + self.k_theta * (theta_cmd - theta) - self.k_r * r
+
+
+class DepthHoldBaseline(Controller):
+    """PID-like cascade depth control on the elevator (Fig. 8)."""
+
+    def __init__(self, env):
+        super().__init__(env)
+        self.law = DepthLaw(self.params, self.task.config["target_depth"])
+
+    def __call__(self, timestep):
+        self.record()
+        lo, hi = self.task._lo[0], self.task._hi[0]
+        return np.array([np.clip(self.law(self.physics), lo, hi)])
+
+    def metrics(self, settle=0.5):
+        log = np.array(self.log)
+        depth = -log[:, 2]
+        tail = depth[int(settle * len(depth)):]
+        target = self.task.config["target_depth"]
+        return {"max_depth_error_after_settling_m": float(np.max(np.abs(tail - target))),
+                "mean_depth_m": float(tail.mean()),
+                "speed_m_s": float(np.mean(np.linalg.norm(log[int(settle * len(log)):, 7:10], axis=1)))}
+
+    def paper(self):
+        return {"mean_depth_m": 15.0, "speed_m_s": 1.0}
+
+
+class WaypointBaseline(Controller):
+    """Line-of-sight guidance on the active leg, PD heading control on the rudder (1 Hz)."""
+
+    def __init__(self, env, lookahead=15.0, accept=8.0, k_psi=1.5, k_r=2.0):
+        super().__init__(env)
+        self.lookahead, self.accept, self.k_psi, self.k_r = lookahead, accept, k_psi, k_r
+
+    def reset(self):
+        super().reset()
+        self.leg = 0
+
+    def __call__(self, timestep):
+        self.record()
+        p = self.physics
+        path = self.task.path
+        pos = horizontal(p.position())
+        while self.leg < len(path) - 2 and (
+                np.linalg.norm(path[self.leg + 1] - pos) < self.accept
+                or np.dot(pos - path[self.leg + 1], path[self.leg + 1] - path[self.leg]) > 0):
+            self.leg += 1
+        a, b = path[self.leg], path[self.leg + 1]
+        d = b - a
+        gamma = math.atan2(d[1], d[0])
+        e = (-(pos[0] - a[0]) * d[1] + (pos[1] - a[1]) * d[0]) / np.linalg.norm(d)
+        psi_d = gamma - math.atan2(e, self.lookahead)
+        psi_dot = TurnEstimator.instant(p)[0]
+        dv = self.k_psi * wrap_angle(psi_d - p.heading()) - self.k_r * psi_dot
+        return np.array([np.clip(dv, self.task._lo[0], self.task._hi[0])])
+
+    def metrics(self):
+        log = np.array(self.log)
+        end = horizontal(self.physics.position())
+        return {"distance_to_b_m": float(np.linalg.norm(end - self.task.path[-1])),
+                "time_s": float(self.physics.data.time),
+                "path_length_m": float(np.sum(np.linalg.norm(np.diff(log[:, [1, 3]], axis=0), axis=1)))}
+
+    def paper(self):
+        return {"distance_to_b_m": "reached B (Fig. 9)"}
+
+
+class ModeSwitchBaseline(Controller):
+    """Glide down (-500 cc, mass forward), thrust leg with depth keeping, glide up (+500 cc)."""
+
+    def __init__(self, env, thrust_n=10.0, shift=0.15):
+        super().__init__(env)
+        self.thrust_n, self.shift = thrust_n, shift
+        self.delta_b = self.params.rho * self.params.g * BLADDER_500CC
+        self.law = DepthLaw(self.params, self.task.config["glide_depth"])
+
+    def __call__(self, timestep):
+        self.record()
+        leg = self.task.leg
+        # action order: dB, dlp, delta_r, n, delta_h, delta_v
+        if leg == 0:
+            return np.array([-self.delta_b, self.shift, 0.0, 0.0, 0.0, 0.0])
+        if leg == 1:
+            dh = float(np.clip(self.law(self.physics), -math.pi / 4, math.pi / 4))
+            return np.array([0.0, 0.0, 0.0, self.thrust_n, dh, 0.0])
+        return np.array([self.delta_b, -self.shift, 0.0, 0.0, 0.0, 0.0])
+
+    def metrics(self):
+        scores = self.task.leg_scores
+        return {"glide_down_score": scores[0], "thrust_leg_score": scores[1],
+                "glide_up_score": scores[2], "legs_done": self.task.leg + 1}
+
+
+BASELINES = {
+    PitchStep: PitchStepBaseline,
+    Helix: HelixBaseline,
+    TurningCircle: TurningCircleBaseline,
+    Profile: ProfileBaseline,
+    DepthHold: DepthHoldBaseline,
+    Waypoint: WaypointBaseline,
+    ModeSwitch: ModeSwitchBaseline,
+}
+
+
+def baseline_for(env) -> Controller:
+    """The baseline controller of ``env``'s task."""
+    for cls, controller in BASELINES.items():
+        if isinstance(env.task, cls):
+            return controller(env)
+    raise ValueError(f"no baseline controller for {type(env.task).__name__}")
+
+
+def run_episode(env, controller: Controller, seconds: float | None = None, progress=None):
+    """Run one episode (or ``seconds`` of it); returns (mean reward, number of steps)."""
+    timestep = env.reset()
+    controller.reset()
+    total, steps = 0.0, 0
+    limit = math.inf if seconds is None else int(round(seconds / env.control_timestep()))
+    while not timestep.last() and steps < limit:
+        timestep = env.step(controller(timestep))
+        total += timestep.reward or 0.0
+        steps += 1
+        if progress is not None:
+            progress(env.control_timestep())
+    controller.record()
+    return total / max(steps, 1), steps

@@ -1,0 +1,140 @@
+"""dm_control ``Physics`` for PETREL: named getters of paper-frame quantities.
+
+Paper frames (see ``mjcf/README.md``): body x forward, y up, z starboard; earth xi,
+eta (up), zeta. Units SI, angles in rad.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from dm_control import mujoco
+from dm_control.mujoco.wrapper import MjModel
+from dm_control.rl import control
+
+from hydro.forces import flow_angles
+from petrel_mj import frames, hook
+from petrel_mj.errors import SimulationDiverged
+from petrel_mj.model import FIN_JOINTS, ModelIndex, build_model
+from petrel_mj.params import CONTROL_NAMES, VehicleParams
+
+
+class DivergedError(SimulationDiverged, control.PhysicsError):
+    """The physics diverged: raised by :meth:`Physics.step` instead of a silent reset."""
+
+
+class Physics(mujoco.Physics):
+    """PETREL physics with named getters. Build with :meth:`from_params`."""
+
+    params: VehicleParams
+
+    @classmethod
+    def from_params(cls, params: VehicleParams, **model_kwargs) -> "Physics":
+        hook.install()
+        physics = cls.from_model(MjModel(build_model(params, **model_kwargs)))
+        physics.params = params
+        return physics
+
+    def _reload_from_data(self, data):
+        super()._reload_from_data(data)
+        self.index = ModelIndex.of(self.model.ptr)
+        self._ctrl_ids = np.array([self.index.actuator[n] for n in CONTROL_NAMES])
+        self._fin_qpos = np.array([self.index.joint_qpos[j] for j in FIN_JOINTS])
+
+    # -- stepping --------------------------------------------------------------------
+    def step(self, nstep: int = 1) -> None:
+        """Step; a MuJoCo warning or a non-finite state raises :class:`DivergedError`."""
+        t0 = float(self.data.time)
+        try:
+            super().step(nstep)
+        except control.PhysicsError as exc:
+            raise DivergedError(f"PETREL physics diverged between t = {t0:.3f} s and "
+                                f"t = {t0 + nstep * self.timestep():.3f} s: {exc} "
+                                "(MuJoCo reset the state; the episode is stopped)") from exc
+        if not (np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all()):
+            raise DivergedError(f"PETREL physics diverged after t = {t0:.3f} s: non-finite state")
+
+    # -- state in paper frames -----------------------------------------------------------
+    def _free(self):
+        qa, da = self.index.hull_qpos, self.index.hull_dof
+        return frames.mujoco_free_to_paper(self.data.qpos[qa:qa + 7], self.data.qvel[da:da + 6])
+
+    def position(self) -> np.ndarray:
+        """(xi, eta, zeta) of the centre of buoyancy in m; eta is up."""
+        qa = self.index.hull_qpos
+        return frames.mujoco_to_paper(self.data.qpos[qa:qa + 3])
+
+    def depth(self) -> float:
+        """Depth below the start level, m (= -eta)."""
+        return float(self.data.qpos[self.index.hull_qpos + 2] * -1.0)
+
+    def cardan_angles(self) -> np.ndarray:
+        """(phi, theta, psi): roll, pitch, yaw in rad (R = Ry(psi) Rz(theta) Rx(phi))."""
+        return np.array(self._free()[1])
+
+    def heading(self) -> float:
+        """Yaw psi in rad, in (-pi, pi]; a heading psi points along (cos psi, -sin psi) in (xi, zeta)."""
+        return float(self._free()[1][2])
+
+    def body_velocities(self) -> np.ndarray:
+        """(u, v, w, p, q, r) in m/s and rad/s, paper body frame."""
+        return self._free()[2]
+
+    def speed(self) -> float:
+        """|(u, v, w)| in m/s."""
+        return float(np.linalg.norm(self.body_velocities()[:3]))
+
+    def alpha(self) -> float:
+        """Angle of attack atan2(-v, u) in rad."""
+        u, v, w = self.body_velocities()[:3]
+        return float(flow_angles(u, v, w)[1])
+
+    def beta(self) -> float:
+        """Sideslip asin(-w / V) in rad."""
+        u, v, w = self.body_velocities()[:3]
+        return float(flow_angles(u, v, w)[2])
+
+    def earth_velocity(self) -> np.ndarray:
+        """(xi_dot, eta_dot, zeta_dot) in m/s."""
+        da = self.index.hull_dof
+        return frames.mujoco_to_paper(self.data.qvel[da:da + 3])
+
+    def actuator_states(self) -> np.ndarray:
+        """Actual (dB, dlp, delta_r, n, delta_h, delta_v): bladder command (N), pitch-mass shift
+        (m), roll angle (rad), propeller speed (rev/s), mean elevator and rudder angles (rad)."""
+        q = self.data.qpos
+        j = self.index.joint_qpos
+        fins = q[self._fin_qpos]
+        return np.array([
+            self.data.ctrl[self.index.actuator["dB"]],
+            q[j["pitch_shift"]],
+            q[j["roll"]],
+            self.data.qvel[self.index.joint_dof["propeller"]] / (2 * math.pi),
+            0.5 * (fins[0] + fins[1]),
+            0.5 * (fins[2] + fins[3]),
+        ])
+
+    def set_controls(self, values: dict) -> None:
+        """Write Table I controls by name into ``data.ctrl`` (clamped by MuJoCo's ctrlrange)."""
+        for name, value in values.items():
+            self.data.ctrl[self.index.actuator[name]] = value
+
+    def reset_pose(self, controls: dict, *, position=(0.0, 0.0, 0.0), angles=(0.0, 0.0, 0.0),
+                   nu=(0.001, 0, 0, 0, 0, 0)) -> None:
+        """Place the vehicle (paper frames) with internal masses and fins at ``controls``."""
+        d = self.data
+        j = self.index.joint_qpos
+        full = {name: 0.0 for name in CONTROL_NAMES}
+        full.update(controls)
+        self.set_controls(full)
+        d.qpos[j["pitch_shift"]] = full["dlp"]
+        d.qpos[j["roll"]] = full["delta_r"]
+        for name in FIN_JOINTS:
+            d.qpos[j[name]] = full["delta_h" if name.startswith("elevator") else "delta_v"]
+        pos, quat = frames.paper_pose_to_mujoco(position, angles)
+        qa, da = self.index.hull_qpos, self.index.hull_dof
+        d.qpos[qa:qa + 3] = pos
+        d.qpos[qa + 3:qa + 7] = quat
+        d.qvel[:] = 0.0
+        d.qvel[da:da + 6] = frames.paper_velocity_to_mujoco_free(quat, np.asarray(nu, float))
+        d.qvel[self.index.joint_dof["propeller"]] = 2 * math.pi * full["n"]

@@ -1,0 +1,565 @@
+"""The PETREL task suite: one dm-control task per experiment of the paper.
+
+Every task commands a subset of the six Table I controls (``actuated``, the action
+vector, in that order); the task holds the others at its mode's setting (glide mode:
+propeller off; thrust mode: bladder and pitch mass neutral). Actions outside the
+action spec are **clipped** to it (as MuJoCo's ctrlrange would); non-finite actions
+or a wrong shape raise ``ValueError``. A diverging physics state raises
+:class:`tasks.physics.DivergedError` instead of MuJoCo's silent reset.
+
+Rewards are products of ``dm_control.utils.rewards.tolerance`` terms, in [0, 1].
+"""
+from __future__ import annotations
+
+import collections
+import math
+from typing import Any
+
+import numpy as np
+from dm_control.rl import control
+from dm_control.suite import base
+from dm_control.utils import containers, rewards
+from dm_env import specs
+
+from petrel_mj.params import CONTROL_NAMES, VehicleParams, load as load_vehicle
+from tasks.physics import Physics
+
+SUITE = containers.TaggedTasks()
+PHYSICS_TIMESTEP = 0.02  # s
+BLADDER_500CC = 500e-6  # m^3, the lake trial's bladder change (Fig. 7)
+
+
+def _vehicle(vehicle) -> VehicleParams:
+    if vehicle is None:
+        return load_vehicle()
+    if isinstance(vehicle, VehicleParams):
+        return vehicle
+    return load_vehicle(vehicle)
+
+
+def wrap_angle(a):
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+class TurnEstimator:
+    """On-line helix figures from the state: turn rate, horizontal speed, climb rate.
+
+    Exponential moving averages with time constant ``tau`` (s); diameter =
+    2 V_h / |psi_dot|, period = 2 pi / |psi_dot|, rise per turn = eta_dot * period,
+    each capped at ``cap`` so that a straight path gives a finite observation.
+    """
+
+    def __init__(self, tau: float = 60.0, cap: float = 1000.0):
+        self.tau, self.cap = tau, cap
+        self.reset()
+
+    def reset(self, turn_rate=0.0, v_h=0.0, climb=0.0):
+        self.turn_rate, self.v_h, self.climb = turn_rate, v_h, climb
+
+    @staticmethod
+    def instant(physics: Physics):
+        phi, theta, _psi = physics.cardan_angles()
+        _u, _v, _w, _p, q, r = physics.body_velocities()
+        psi_dot = (q * math.cos(phi) - r * math.sin(phi)) / math.cos(theta)
+        xi_dot, eta_dot, zeta_dot = physics.earth_velocity()
+        return psi_dot, math.hypot(xi_dot, zeta_dot), eta_dot
+
+    def update(self, physics: Physics, dt: float):
+        a = min(1.0, dt / self.tau)
+        psi_dot, v_h, climb = self.instant(physics)
+        self.turn_rate += a * (psi_dot - self.turn_rate)
+        self.v_h += a * (v_h - self.v_h)
+        self.climb += a * (climb - self.climb)
+
+    @property
+    def diameter(self) -> float:
+        rate = abs(self.turn_rate)
+        return self.cap if rate * self.cap <= 2 * self.v_h else 2 * self.v_h / rate
+
+    @property
+    def rise_per_turn(self) -> float:
+        rate = abs(self.turn_rate)
+        if rate * self.cap <= 2 * math.pi * abs(self.climb):
+            return math.copysign(self.cap, self.climb)
+        return self.climb * 2 * math.pi / rate
+
+
+class PetrelTask(base.Task):
+    """Base class: action mapping, seeded initial state, common observations."""
+
+    actuated: tuple[str, ...] = ()
+    control_timestep: float = 1.0  # s
+    time_limit: float = 100.0  # s
+    defaults: dict[str, Any] = {}
+
+    def __init__(self, params: VehicleParams, random=None, **config):
+        unknown = sorted(set(config) - set(self.defaults))
+        if unknown:
+            raise ValueError(f"{type(self).__name__}: unknown option(s) {unknown} "
+                             f"(valid: {sorted(self.defaults)})")
+        self.config = {**self.defaults, **config}
+        self.params = params
+        self._lo = np.array([params.control_ranges[n][0] for n in self.actuated])
+        self._hi = np.array([params.control_ranges[n][1] for n in self.actuated])
+        super().__init__(random=random)
+
+    # -- controls ------------------------------------------------------------------------
+    def fixed_controls(self, physics) -> dict[str, float]:
+        """Controls held by the task (all Table I names not in ``actuated``)."""
+        return {}
+
+    def action_spec(self, physics):
+        return specs.BoundedArray(shape=(len(self.actuated),), dtype=np.float64,
+                                  minimum=self._lo, maximum=self._hi,
+                                  name="\t".join(self.actuated))
+
+    def before_step(self, action, physics):
+        action = np.asarray(action, dtype=np.float64)
+        if action.shape != (len(self.actuated),):
+            raise ValueError(f"{type(self).__name__}: action must have shape "
+                             f"({len(self.actuated)},) for {self.actuated}, got {action.shape}")
+        if not np.all(np.isfinite(action)):
+            raise ValueError(f"{type(self).__name__}: non-finite action {action.tolist()} "
+                             f"for {self.actuated}")
+        controls = {n: 0.0 for n in CONTROL_NAMES}
+        controls.update(self.fixed_controls(physics))
+        controls.update(zip(self.actuated, np.clip(action, self._lo, self._hi)))
+        physics.set_controls(controls)
+
+    def initial_controls(self) -> dict[str, float]:
+        """Internal masses and fins at the start (mid-range of the actuated, fixed otherwise)."""
+        return {n: 0.0 for n in CONTROL_NAMES}
+
+    def initialize_episode(self, physics):
+        rs = self.random
+        heading = rs.uniform(-math.pi, math.pi)
+        self._init_pose(physics, heading)
+        self.reset_task_state(physics)
+        super().initialize_episode(physics)
+
+    def _init_pose(self, physics, heading):
+        rs = self.random
+        depth = self.start_depth()
+        u0 = self.start_speed()
+        controls = self.initial_controls()
+        controls.update(self.fixed_controls(physics))
+        physics.reset_pose(controls, position=(0.0, -depth, 0.0),
+                           angles=(rs.uniform(-0.01, 0.01), rs.uniform(-0.01, 0.01), heading),
+                           nu=(u0, 0.0, 0.0, 0.0, 0.0, 0.0))
+
+    def start_depth(self) -> float:
+        return self.random.uniform(0.5, 1.5)
+
+    def start_speed(self) -> float:
+        return self.random.uniform(0.0005, 0.0015)
+
+    def reset_task_state(self, physics):
+        """Per-episode task state (targets, estimators); drawn from ``self.random``."""
+
+    def observation_spec(self, physics):
+        """Specs from an observation, without consuming the episode's random numbers."""
+        saved = self.random.get_state()
+        try:
+            self.reset_task_state(physics)
+            observation = self.get_observation(physics)
+        finally:
+            self.random.set_state(saved)
+        return collections.OrderedDict(
+            (k, specs.Array(shape=np.shape(v), dtype=np.float64, name=k))
+            for k, v in observation.items())
+
+    def common_observations(self, physics) -> collections.OrderedDict:
+        obs = collections.OrderedDict()
+        phi, theta, psi = physics.cardan_angles()
+        obs["depth"] = np.array([physics.depth()])
+        obs["body_velocities"] = physics.body_velocities()
+        obs["roll_pitch"] = np.array([phi, theta])
+        obs["heading"] = np.array([math.cos(psi), math.sin(psi)])
+        obs["actuators"] = physics.actuator_states()
+        return obs
+
+
+# ------------------------------------------------------------------------------ pitch_step
+class PitchStep(PetrelTask):
+    """Fig. 4: thrust mode at 800 rev/min, elevator only; track a pitch command.
+
+    ``wings`` selects Y'a = 11 (fixed wings) or 4 (no wings), as in the paper.
+    """
+
+    actuated = ("delta_h",)
+    control_timestep = 0.2
+    time_limit = 60.0
+    defaults = {"wings": True, "target_pitch": None, "rpm": 800.0}
+
+    def fixed_controls(self, physics):
+        return {"n": self.config["rpm"] / 60.0}
+
+    def start_speed(self):
+        return self.random.uniform(0.008, 0.012)  # the paper's u0 = 0.01 m/s
+
+    def reset_task_state(self, physics):
+        target = self.config["target_pitch"]
+        if target is None:
+            target = self.random.choice([-1.0, 1.0]) * self.random.uniform(0.05, 0.3)
+        self.target_pitch = float(target)
+
+    def get_observation(self, physics):
+        obs = self.common_observations(physics)
+        theta = physics.cardan_angles()[1]
+        obs["pitch_error"] = np.array([theta - self.target_pitch])
+        obs["pitch_rate"] = np.array([physics.body_velocities()[5]])
+        return obs
+
+    def get_reward(self, physics):
+        error = physics.cardan_angles()[1] - self.target_pitch
+        return rewards.tolerance(error, bounds=(-0.01, 0.01), margin=0.2, value_at_margin=0.1,
+                                 sigmoid="gaussian")
+
+
+# --------------------------------------------------------------------------- turning tasks
+class _TurningTask(PetrelTask):
+    """Shared by the helices and the turning circle: an on-line turn estimator."""
+
+    estimator_tau = 60.0
+
+    def reset_task_state(self, physics):
+        self.estimator = TurnEstimator(tau=self.estimator_tau)
+        target = self.config["target_diameter"]
+        if target is None:
+            target = self.random.uniform(*self.target_range)
+        self.target_diameter = float(target)
+
+    def after_step(self, physics):
+        self.estimator.update(physics, self.control_timestep)
+
+    def get_observation(self, physics):
+        obs = self.common_observations(physics)
+        est = self.estimator
+        obs["turn_rate"] = np.array([TurnEstimator.instant(physics)[0]])
+        obs["turning_diameter"] = np.array([est.diameter])
+        obs["rise_per_turn"] = np.array([est.rise_per_turn])
+        obs["diameter_error"] = np.array([(est.diameter - self.target_diameter) / self.target_diameter])
+        return obs
+
+    def get_reward(self, physics):
+        error = (self.estimator.diameter - self.target_diameter) / self.target_diameter
+        return rewards.tolerance(error, bounds=(-0.05, 0.05), margin=1.0, value_at_margin=0.1,
+                                 sigmoid="gaussian")
+
+
+class Helix(_TurningTask):
+    """Figs. 5 and 6: glide-mode helix (dB = 7 N, dlp = +0.1 m), steered by roll mass or rudder.
+
+    Reward: the on-line turning diameter against ``target_diameter`` (m). The paper's
+    controls give 12.5 m (rudder, Fig. 6); the roll mass cannot turn that tight in
+    this model (MODEL_NOTES 8), so its targets are drawn from what it can reach.
+    """
+
+    control_timestep = 1.0
+    defaults = {"target_diameter": None, "glide_buoyancy": 7.0, "glide_pitch_shift": 0.1}
+
+    def __init__(self, params, steer: str, random=None, **config):
+        if steer not in ("roll", "rudder"):
+            raise ValueError(f"steer must be 'roll' or 'rudder', got {steer!r}")
+        self.steer = steer
+        self.actuated = ("delta_r",) if steer == "roll" else ("delta_v",)
+        self.time_limit = 2000.0 if steer == "roll" else 1000.0
+        self.target_range = (150.0, 400.0) if steer == "roll" else (12.5, 40.0)
+        self.estimator_tau = 120.0 if steer == "roll" else 40.0
+        super().__init__(params, random=random, **config)
+
+    def fixed_controls(self, physics):
+        return {"dB": self.config["glide_buoyancy"], "dlp": self.config["glide_pitch_shift"]}
+
+
+class TurningCircle(_TurningTask):
+    """Fig. 9 swerve test: thrust mode at 500 rev/min, rudder; the pool measured 40 m at 30 deg.
+
+    ``one_fin=True`` halves the rudder's effectiveness (Z'dv, M'dv, K'dv), as in the pool
+    test where only one vertical fin was wet.
+    """
+
+    actuated = ("delta_v",)
+    control_timestep = 1.0
+    time_limit = 300.0
+    estimator_tau = 20.0
+    target_range = (30.0, 60.0)
+    defaults = {"target_diameter": 40.0, "rpm": 500.0, "one_fin": False}
+
+    def fixed_controls(self, physics):
+        return {"n": self.config["rpm"] / 60.0}
+
+    def start_speed(self):
+        return self.random.uniform(0.9, 1.1)
+
+
+# --------------------------------------------------------------------------------- profile
+class Profile(PetrelTask):
+    """Fig. 7: saw-tooth glide between the surface and ``bottom`` m, bladder and pitch mass only."""
+
+    actuated = ("dB", "dlp")
+    control_timestep = 1.0
+    time_limit = 800.0
+    defaults = {"bottom": 20.0, "surface": 0.5}
+
+    def get_observation(self, physics):
+        obs = self.common_observations(physics)
+        obs["vertical_speed"] = np.array([physics.earth_velocity()[1]])
+        obs["depth_to_bottom"] = np.array([self.config["bottom"] - physics.depth()])
+        return obs
+
+    def get_reward(self, physics):
+        climb = abs(physics.earth_velocity()[1])
+        depth = physics.depth()
+        moving = rewards.tolerance(climb, bounds=(0.1, np.inf), margin=0.1, value_at_margin=0.1)
+        in_band = rewards.tolerance(depth, bounds=(0.0, self.config["bottom"] + 1.0), margin=5.0)
+        return moving * in_band
+
+
+# ------------------------------------------------------------------------------ depth_hold
+class DepthHold(PetrelTask):
+    """Fig. 8: thrust mode at about 1 m/s, hold ``target_depth`` m with the elevators."""
+
+    actuated = ("delta_h",)
+    control_timestep = 0.2
+    time_limit = 300.0
+    defaults = {"target_depth": 15.0, "propeller_speed": 6.8}
+
+    def fixed_controls(self, physics):
+        return {"n": self.config["propeller_speed"]}
+
+    def start_depth(self):
+        return self.random.uniform(0.0, 3.0)
+
+    def start_speed(self):
+        return self.random.uniform(0.8, 1.0)
+
+    def get_observation(self, physics):
+        obs = self.common_observations(physics)
+        obs["depth_error"] = np.array([physics.depth() - self.config["target_depth"]])
+        obs["vertical_speed"] = np.array([physics.earth_velocity()[1]])
+        return obs
+
+    def get_reward(self, physics):
+        error = physics.depth() - self.config["target_depth"]
+        return rewards.tolerance(error, bounds=(-0.5, 0.5), margin=5.0, value_at_margin=0.1,
+                                 sigmoid="gaussian")
+
+
+# -------------------------------------------------------------------------------- waypoint
+def horizontal(position) -> np.ndarray:
+    """Paper earth (xi, eta, zeta) -> plan-view (x, y) = (xi, -zeta): heading psi = atan2(y, x)."""
+    return np.array([position[0], -position[2]])
+
+
+class Waypoint(PetrelTask):
+    """Fig. 9 navigation: thrust mode at 500 rev/min from A to B along a preset path.
+
+    The rudder is updated once per second (the control time step), as from a GPS fix.
+    ``path`` is a list of plan-view points (x, y) = (xi, -zeta) in m, A first, B last.
+    The episode ends when the vehicle is within ``accept_radius`` of B.
+    """
+
+    actuated = ("delta_v",)
+    control_timestep = 1.0
+    time_limit = 400.0
+    defaults = {"path": ((0.0, 0.0), (60.0, 0.0), (100.0, 50.0)), "rpm": 500.0,
+                "accept_radius": 5.0}
+
+    def __init__(self, params, random=None, **config):
+        super().__init__(params, random=random, **config)
+        path = np.asarray(self.config["path"], dtype=float)
+        if path.ndim != 2 or path.shape[1] != 2 or len(path) < 2 or not np.isfinite(path).all():
+            raise ValueError(f"Waypoint: path must be at least two finite (x, y) points, got {path}")
+        self.path = path
+
+    def fixed_controls(self, physics):
+        return {"n": self.config["rpm"] / 60.0}
+
+    def start_speed(self):
+        return self.random.uniform(0.9, 1.1)
+
+    def initialize_episode(self, physics):
+        a, b = self.path[0], self.path[1]
+        leg = math.atan2(b[1] - a[1], b[0] - a[0])
+        self._init_pose(physics, leg + self.random.uniform(-0.5, 0.5))
+        super(PetrelTask, self).initialize_episode(physics)
+
+    def path_errors(self, physics):
+        """(cross-track error m, left positive; distance to B m; leg angle rad) on the nearest leg."""
+        p = horizontal(physics.position())
+        best = None
+        for a, b in zip(self.path[:-1], self.path[1:]):
+            d = b - a
+            s = float(np.clip(np.dot(p - a, d) / np.dot(d, d), 0.0, 1.0))
+            foot = a + s * d
+            dist = float(np.linalg.norm(p - foot))
+            if best is None or dist < best[0] - 1e-9:
+                e = (-(p[0] - a[0]) * d[1] + (p[1] - a[1]) * d[0]) / np.linalg.norm(d)
+                best = (dist, e, math.atan2(d[1], d[0]))
+        return best[1], float(np.linalg.norm(self.path[-1] - p)), best[2]
+
+    def get_observation(self, physics):
+        obs = self.common_observations(physics)
+        e, to_b, leg = self.path_errors(physics)
+        heading_error = wrap_angle(leg - physics.heading())
+        obs["cross_track"] = np.array([e])
+        obs["distance_to_b"] = np.array([to_b])
+        obs["leg_heading_error"] = np.array([math.cos(heading_error), math.sin(heading_error)])
+        return obs
+
+    def get_reward(self, physics):
+        e, to_b, _ = self.path_errors(physics)
+        on_path = rewards.tolerance(e, bounds=(-2.0, 2.0), margin=20.0, value_at_margin=0.1)
+        return on_path
+
+    def get_termination(self, physics):
+        if self.path_errors(physics)[1] <= self.config["accept_radius"]:
+            return 0.0
+        return None
+
+
+# ----------------------------------------------------------------------------- mode_switch
+class ModeSwitch(PetrelTask):
+    """The hybrid idea: glide down, a fast level leg in thrust mode, then glide up.
+
+    Legs: 0 glide down to ``glide_depth`` (m); 1 level thrust leg of ``leg_length`` (m)
+    at that depth; 2 glide back to the surface (ends the episode). Rewards per leg:
+    gliding, descent or climb rate above 0.1 m/s with the propeller off; thrust leg,
+    speed above 1 m/s within 1 m of the depth. ``leg_scores`` keeps each leg's mean.
+    """
+
+    actuated = CONTROL_NAMES
+    control_timestep = 0.5
+    time_limit = 1200.0
+    defaults = {"glide_depth": 30.0, "leg_length": 200.0, "surface": 1.0}
+
+    def reset_task_state(self, physics):
+        self.leg = 0
+        self.leg_start = horizontal(physics.position())
+        self._leg_rewards = [[], [], []]
+
+    def leg_progress(self, physics) -> float:
+        """Continuous mission progress: leg index plus the fraction of the leg done."""
+        depth = physics.depth()
+        goal = self.config["glide_depth"]
+        if self.leg == 0:
+            frac = depth / goal
+        elif self.leg == 1:
+            frac = np.linalg.norm(horizontal(physics.position()) - self.leg_start) / \
+                self.config["leg_length"]
+        else:
+            frac = 1.0 - depth / goal
+        return self.leg + float(np.clip(frac, 0.0, 1.0))
+
+    def after_step(self, physics):
+        self._leg_rewards[self.leg].append(self.get_reward(physics))
+        depth = physics.depth()
+        if self.leg == 0 and depth >= self.config["glide_depth"]:
+            self.leg, self.leg_start = 1, horizontal(physics.position())
+        elif self.leg == 1 and self.leg_progress(physics) >= 2.0:
+            self.leg = 2
+
+    @property
+    def leg_scores(self) -> list[float]:
+        return [float(np.mean(r)) if r else 0.0 for r in self._leg_rewards]
+
+    def get_observation(self, physics):
+        obs = self.common_observations(physics)
+        obs["leg_progress"] = np.array([self.leg_progress(physics)])
+        obs["vertical_speed"] = np.array([physics.earth_velocity()[1]])
+        obs["depth_error"] = np.array([physics.depth() - self.config["glide_depth"]])
+        return obs
+
+    def get_reward(self, physics):
+        climb = physics.earth_velocity()[1]
+        n = physics.actuator_states()[3]
+        if self.leg == 1:
+            fast = rewards.tolerance(physics.speed(), bounds=(1.0, np.inf), margin=1.0,
+                                     value_at_margin=0.1)
+            level = rewards.tolerance(physics.depth() - self.config["glide_depth"],
+                                      bounds=(-1.0, 1.0), margin=5.0, value_at_margin=0.1)
+            return fast * level
+        rate = -climb if self.leg == 0 else climb
+        gliding = rewards.tolerance(rate, bounds=(0.1, np.inf), margin=0.1, value_at_margin=0.1)
+        quiet = rewards.tolerance(n, bounds=(-0.5, 0.5), margin=5.0, value_at_margin=0.1)
+        return gliding * quiet
+
+    def get_termination(self, physics):
+        if self.leg == 2 and physics.depth() <= self.config["surface"]:
+            return 0.0
+        return None
+
+
+# -------------------------------------------------------------------------------- registry
+def _environment(task: PetrelTask, environment_kwargs):
+    physics = Physics.from_params(task.params, timestep=PHYSICS_TIMESTEP)
+    kwargs = {"time_limit": task.time_limit, "control_timestep": task.control_timestep,
+              "legacy_step": False}
+    kwargs.update(environment_kwargs or {})
+    return control.Environment(physics, task, **kwargs)
+
+
+@SUITE.add("thrust", "paper")
+def pitch_step(wings=True, target_pitch=None, vehicle=None, random=None, environment_kwargs=None):
+    """Fig. 4. ``wings``: Y'a = 11 (True) or 4 (False)."""
+    params = _vehicle(vehicle).with_overrides({"coefficients.Ya": 11.0 if wings else 4.0})
+    task = PitchStep(params, random=random, wings=wings, target_pitch=target_pitch)
+    return _environment(task, environment_kwargs)
+
+
+@SUITE.add("glide", "paper")
+def helix_roll(target_diameter=None, vehicle=None, random=None, environment_kwargs=None):
+    """Fig. 5: glide helix steered by the roll mass."""
+    task = Helix(_vehicle(vehicle), "roll", random=random, target_diameter=target_diameter)
+    return _environment(task, environment_kwargs)
+
+
+@SUITE.add("glide", "paper")
+def helix_rudder(target_diameter=None, vehicle=None, random=None, environment_kwargs=None):
+    """Fig. 6: glide helix steered by the rudders."""
+    task = Helix(_vehicle(vehicle), "rudder", random=random, target_diameter=target_diameter)
+    return _environment(task, environment_kwargs)
+
+
+@SUITE.add("glide", "lake")
+def profile(bottom=20.0, vehicle=None, random=None, environment_kwargs=None):
+    """Fig. 7: saw-tooth profiling between the surface and ``bottom`` m."""
+    task = Profile(_vehicle(vehicle), random=random, bottom=bottom)
+    return _environment(task, environment_kwargs)
+
+
+@SUITE.add("thrust", "lake")
+def depth_hold(target_depth=15.0, vehicle=None, random=None, environment_kwargs=None):
+    """Fig. 8: depth keeping at about 1 m/s."""
+    task = DepthHold(_vehicle(vehicle), random=random, target_depth=target_depth)
+    return _environment(task, environment_kwargs)
+
+
+@SUITE.add("thrust", "lake")
+def turning_circle(one_fin=False, target_diameter=40.0, vehicle=None, random=None,
+                   environment_kwargs=None):
+    """Fig. 9 swerve: 500 rev/min; ``one_fin`` halves the rudder effectiveness."""
+    params = _vehicle(vehicle)
+    if one_fin:
+        c = params.coefficients
+        params = params.with_overrides({f"coefficients.{k}": 0.5 * c[k] for k in ("Zdv", "Mdv", "Kdv")})
+    task = TurningCircle(params, random=random, one_fin=one_fin, target_diameter=target_diameter)
+    return _environment(task, environment_kwargs)
+
+
+@SUITE.add("thrust", "lake")
+def waypoint(path=None, vehicle=None, random=None, environment_kwargs=None):
+    """Fig. 9 navigation: A to B along a preset path, rudder once per second."""
+    config = {} if path is None else {"path": path}
+    task = Waypoint(_vehicle(vehicle), random=random, **config)
+    return _environment(task, environment_kwargs)
+
+
+@SUITE.add("hybrid")
+def mode_switch(glide_depth=30.0, leg_length=200.0, vehicle=None, random=None,
+                environment_kwargs=None):
+    """Glide down, thrust along a level leg, glide up."""
+    task = ModeSwitch(_vehicle(vehicle), random=random, glide_depth=glide_depth,
+                      leg_length=leg_length)
+    return _environment(task, environment_kwargs)
