@@ -1,4 +1,4 @@
-"""Command line: ``petrel-mj simulate`` and ``petrel-mj experiment``.
+"""Command line: ``petrel-mj simulate``, ``experiment`` and ``run``.
 
 Bad input (unknown control, value outside Table I, NaN, unreadable vehicle file,
 output not writable) prints one line ``petrel-mj: error: ...`` and exits with 2.
@@ -78,6 +78,13 @@ def atomic_output(path: Path):
     try:
         with os.fdopen(fd, "w", newline="") as handle:
             yield handle
+        try:  # mkstemp makes 0600: keep the old file's mode, else the umask's default
+            mode = path.stat().st_mode & 0o777
+        except FileNotFoundError:
+            umask = os.umask(0)
+            os.umask(umask)
+            mode = 0o666 & ~umask
+        os.chmod(tmp, mode)
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(OSError):
@@ -180,12 +187,57 @@ def cmd_experiment(args) -> int:
     return 0
 
 
+def cmd_run(args) -> int:
+    import numpy as np
+
+    import tasks
+    from petrel_mj.sim import STATE_COLUMNS
+    from tasks.controllers import baseline_for, run_episode
+
+    if args.task not in tasks.ALL:
+        raise CliError(f"unknown task '{args.task}'; valid tasks: {', '.join(tasks.ALL)}")
+    task_kwargs = {"random": args.seed}
+    if args.vehicle:
+        task_kwargs["vehicle"] = _load_vehicle(args.vehicle)
+    env = tasks.load(args.task, task_kwargs=task_kwargs)
+    controller = baseline_for(env)
+    seconds = args.seconds
+    total = seconds if seconds is not None else env.task.time_limit
+    progress = _Progress(total, args.task)
+    try:
+        if args.output:
+            with atomic_output(Path(args.output)) as handle:
+                score, steps = run_episode(env, controller, seconds, progress=progress)
+                handle.write(",".join(STATE_COLUMNS) + "\n")
+                np.savetxt(handle, np.array(controller.log), delimiter=",", fmt="%.10g")
+        else:
+            score, steps = run_episode(env, controller, seconds, progress=progress)
+    finally:
+        progress.close()
+    print(f"{args.task}: {steps} control steps of {env.control_timestep():g} s, "
+          f"mean reward (score) {score:.3f}")
+    paper = controller.paper()
+    print(f"{'metric':<34}{'simulated':>12}  paper")
+    for key, value in controller.metrics().items():
+        ref = paper.get(key, "")
+        shown = f"{value:.4g}" if isinstance(value, (float, int, np.floating)) else str(value)
+        print(f"{key:<34}{shown:>12}  {ref}")
+    return 0
+
+
+class _Parser(argparse.ArgumentParser):
+    """Usage errors as one line, like every other error of the CLI."""
+
+    def error(self, message):
+        self.exit(EXIT_USAGE, f"petrel-mj: error: {self.prog}: {message} (see --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from petrel_mj.experiments import EXPERIMENTS
     from petrel_mj.model import DEFAULT_TIMESTEP
 
-    parser = argparse.ArgumentParser(prog="petrel-mj", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = _Parser(prog="petrel-mj", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("simulate", help="constant-control run, written as CSV in paper frames")
     p.add_argument("--controls", default="", help="e.g. dB=7,dlp=0.1,delta_v=0.7 (Table I units)")
@@ -205,6 +257,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--engine", choices=["mujoco", "reference"], default="mujoco")
     p.add_argument("--dt", type=_positive("--dt"), default=DEFAULT_TIMESTEP)
     p.set_defaults(func=cmd_experiment)
+
+    p = sub.add_parser("run", help="run a task of the dm-control suite with its baseline controller")
+    p.add_argument("task", help="task name (see tasks.ALL)")
+    p.add_argument("--controller", choices=["baseline"], default="baseline")
+    p.add_argument("--seconds", type=_positive("--seconds"), default=None,
+                   help="simulated seconds (default: the task's time limit)")
+    p.add_argument("--output", default=None, help="CSV of the state every control step")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--vehicle", default=None)
+    p.set_defaults(func=cmd_run)
     return parser
 
 

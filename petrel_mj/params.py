@@ -10,6 +10,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+import numbers
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -158,7 +159,7 @@ def _fail(source: str, key: str, message: str):
 
 
 def _number(source, key, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         _fail(source, key, f"expected a number, got {value!r} ({type(value).__name__})")
     value = float(value)
     if not math.isfinite(value):
@@ -209,7 +210,7 @@ def from_dict(raw: Mapping[str, Any], source: str = "<dict>") -> VehicleParams:
     sections = set(raw) - {"name"}
     for missing in sorted(set(_SCHEMA) - sections):
         _fail(source, missing, "missing section")
-    for unknown in sorted(sections - set(_SCHEMA)):
+    for unknown in sorted(sections - set(_SCHEMA), key=str):
         _fail(source, unknown, f"unknown section (expected one of {sorted(_SCHEMA)})")
     values: dict[str, dict[str, Any]] = {}
     for section, keys in _SCHEMA.items():
@@ -218,7 +219,7 @@ def from_dict(raw: Mapping[str, Any], source: str = "<dict>") -> VehicleParams:
             _fail(source, section, f"expected a mapping, got {body!r}")
         for missing in sorted(set(keys) - set(body)):
             _fail(source, f"{section}.{missing}", "missing key")
-        for unknown in sorted(set(body) - set(keys)):
+        for unknown in sorted(set(body) - set(keys), key=str):
             _fail(source, f"{section}.{unknown}", f"unknown key (expected one of {sorted(keys)})")
         values[section] = {k: _check_entry(source, f"{section}.{k}", body[k], *spec)
                            for k, spec in keys.items()}
@@ -257,7 +258,8 @@ def from_dict(raw: Mapping[str, Any], source: str = "<dict>") -> VehicleParams:
         _fail(source, "servos.appendage_mass", "five appendages must weigh less than main_mass.m")
     eig = np.linalg.eigvalsh(params.added_mass_matrix())
     if eig.min() < 0:
-        _fail(source, "added_mass", f"M_A must be positive semi-definite; smallest eigenvalue {eig.min():.4g}")
+        _fail(source, "added_mass", f"M_A must be positive semi-definite (smallest eigenvalue "
+              f"{eig.min():.4g}): the couplings l26, l35 are too large for the diagonal entries")
     return params
 
 
@@ -265,13 +267,18 @@ def load(path: str | Path | None = None) -> VehicleParams:
     """Load and validate a vehicle YAML file (default: the paper's PETREL)."""
     path = Path(path) if path is not None else DEFAULT_VEHICLE
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ParameterError(f"{path}: cannot read vehicle file: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ParameterError(f"{path}: not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
     try:
         raw = yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        raise ParameterError(f"{path}: not valid YAML: {exc}") from None
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or type(exc).__name__
+        raise ParameterError(f"{path}: not valid YAML{where}: {problem}") from None
     return from_dict(raw, source=str(path))
 
 
@@ -283,6 +290,8 @@ def control_vector(controls: Mapping[str, float], params: VehicleParams) -> dict
     for name, value in controls.items():
         if name not in out:
             raise ControlError(f"unknown control '{name}' (valid: {', '.join(CONTROL_NAMES)})")
+        if isinstance(value, bool):
+            raise ControlError(f"control '{name}': expected a number, got {value!r}")
         try:
             x = float(value)
         except (TypeError, ValueError):

@@ -245,8 +245,6 @@ def test_output_file_mode_follows_umask(tmp_path):
     assert out.stat().st_mode & 0o777 == 0o644
 
 
-@pytest.mark.xfail(strict=True, reason="package bug: a YAML syntax error is printed over "
-                                       "several lines, not one")
 def test_simulate_vehicle_not_yaml_is_one_line(tmp_path, capsys):
     vehicle = tmp_path / "broken.yaml"
     vehicle.write_text("name: [petrel\n")

@@ -347,15 +347,11 @@ def test_control_vector_not_a_number(params, value):
 # --------------------------------------------------------------------------- known package bugs
 
 
-@pytest.mark.xfail(strict=True, reason="package bug: control_vector takes True as 1.0, "
-                                       "while the loader rejects bools")
 def test_control_vector_rejects_bool(params):
     with pytest.raises(ControlError):
         control_vector({"dB": True}, params)
 
 
-@pytest.mark.xfail(strict=True, reason="package bug: a non-UTF-8 file raises UnicodeDecodeError "
-                                       "without the file name, not ParameterError")
 def test_file_that_is_not_text(tmp_path):
     path = tmp_path / "binary.yaml"
     path.write_bytes(b"\xff\xfe\x00binary")
