@@ -233,8 +233,6 @@ def test_successful_simulate_replaces_the_old_file(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["X.csv"]
 
 
-@pytest.mark.xfail(strict=True, reason="package bug: atomic_output keeps mkstemp's mode 0600 "
-                                       "instead of the umask's (0644 under umask 022)")
 def test_output_file_mode_follows_umask(tmp_path):
     out = tmp_path / "X.csv"
     old = os.umask(0o022)
