@@ -10,6 +10,7 @@ gymnasium is installed (extra ``gym``).
 """
 from __future__ import annotations
 
+import petrel_mj  # noqa: F401  (sets the rendering backend before dm_control is imported)
 from tasks.physics import DivergedError, Physics
 from tasks.suite import SUITE
 

@@ -1,0 +1,204 @@
+"""The paper's Figs. 4 to 9, reproduced with matplotlib, each with the paper's numbers on it.
+
+``make_figures(directory, scale=1.0)`` writes one PNG per figure and returns the
+numbers drawn on them; ``scale`` < 1 shortens every run (for tests).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from petrel_mj.experiments import EXPERIMENTS, run_experiment, simulate
+from petrel_mj.params import load
+
+DPI = 110
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, directory: Path, name: str) -> str:
+    path = Path(directory) / f"{name}.png"
+    tmp = path.with_name(f".{path.stem}.tmp.png")
+    fig.savefig(tmp, dpi=DPI, bbox_inches="tight")
+    tmp.replace(path)
+    _plt().close(fig)
+    return str(path)
+
+
+def _box(ax, text, loc=(0.02, 0.98)):
+    ax.text(*loc, text, transform=ax.transAxes, va="top", ha="left", fontsize=8, family="monospace",
+            bbox=dict(boxstyle="round", facecolor="white", alpha=0.85))
+
+
+def overshoot_percent(theta: np.ndarray) -> float:
+    final = float(np.mean(theta[-max(3, len(theta) // 10):]))
+    peak = float(np.max(np.sign(final) * theta)) * np.sign(final)
+    return 100.0 * (abs(peak) - abs(final)) / abs(final)
+
+
+def fig4_pitch(directory, scale=1.0):
+    """Pitch response to elevator steps, with (Y'a = 11) and without (Y'a = 4) wings."""
+    plt = _plt()
+    base = load()
+    duration = max(10.0, 60.0 * scale)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    out = {}
+    for wings, style in ((True, "-"), (False, "--")):
+        params = base.with_overrides({"coefficients.Ya": 11.0 if wings else 4.0})
+        for dh, color in ((0.05, "C0"), (0.1, "C1"), (0.2, "C2")):
+            controls = {"n": 800 / 60, "delta_h": dh}
+            rows = simulate(params, controls, duration, sample=0.2, u0=0.01)
+            theta = rows[:, 5]
+            key = f"{'wings' if wings else 'no_wings'}_dh{dh:g}"
+            out[key] = {"final_pitch_deg": math.degrees(theta[-1]),
+                        "overshoot_percent": overshoot_percent(theta)}
+            ax.plot(rows[:, 0], np.degrees(theta), style, color=color,
+                    label=f"{'wings' if wings else 'no wings'}, dh = {dh:g} rad "
+                          f"(overshoot {out[key]['overshoot_percent']:.1f} %)")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("pitch theta (deg)")
+    ax.set_title("Fig. 4: pitch control by the elevators, 800 rev/min")
+    ax.legend(fontsize=7, loc="lower right")
+    _box(ax, "paper: fixed wings remove the overshoot and\n"
+             "oscillation and raise the pitch reached\nfor the same fin angle")
+    return _save(fig, directory, "fig4_pitch"), out
+
+
+def _helix(directory, name, scale):
+    plt = _plt()
+    exp = EXPERIMENTS[name]
+    rows, metrics, paper = run_experiment(name, duration=max(100.0, exp.duration * scale))
+    fig = plt.figure(figsize=(6.5, 5.5))
+    ax = fig.add_subplot(projection="3d")
+    ax.plot(rows[:, 1], rows[:, 3], rows[:, 2], lw=1.2)
+    ax.set_xlabel("xi (m)")
+    ax.set_ylabel("zeta (m)")
+    ax.set_zlabel("eta, up (m)")
+    ax.set_title(f"{exp.figure}: helix steered by {'roll mass' if name == 'helix-roll' else 'rudder'}")
+    text = (f"{'':14}{'paper':>9}{'model':>9}\n"
+            f"{'diameter m':14}{paper['diameter_m']:>9.1f}{metrics['diameter_m']:>9.1f}\n"
+            f"{'half turn s':14}{paper['period_s'] / 2:>9.0f}{metrics['period_s'] / 2:>9.0f}\n"
+            f"{'half rise m':14}{paper['rise_per_turn_m'] / 2:>9.1f}{metrics['rise_per_turn_m'] / 2:>9.1f}\n"
+            f"{'u m/s':14}{paper['u']:>9.3f}{metrics['u']:>9.3f}\n"
+            f"{'v m/s':14}{paper['v']:>9.3f}{metrics['v']:>9.3f}")
+    ax.text2D(0.0, 1.0, text, transform=ax.transAxes, va="top", fontsize=7, family="monospace",
+              bbox=dict(boxstyle="round", facecolor="white", alpha=0.85))
+    return _save(fig, directory, f"fig{exp.figure.split()[-1].strip('.')}_{name.replace('-', '_')}"), \
+        {"metrics": metrics, "paper": paper}
+
+
+def fig5_helix_roll(directory, scale=1.0):
+    return _helix(directory, "helix-roll", scale)
+
+
+def fig6_helix_rudder(directory, scale=1.0):
+    return _helix(directory, "helix-rudder", scale)
+
+
+def _task_run(name, seconds, **kwargs):
+    import tasks
+    from tasks.controllers import baseline_for, run_episode
+
+    env = tasks.load(name, task_kwargs={"random": 0, **kwargs})
+    controller = baseline_for(env)
+    score, _ = run_episode(env, controller, seconds)
+    return np.array(controller.log), controller, score
+
+
+def fig7_profile(directory, scale=1.0):
+    plt = _plt()
+    log, controller, score = _task_run("profile", max(150.0, 600.0 * scale))
+    m = controller.metrics()
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    a1.plot(log[:, 0], -log[:, 2])
+    a1.invert_yaxis()
+    a1.axhline(20, color="grey", ls=":")
+    a1.set_ylabel("depth (m)")
+    a1.set_title("Fig. 7: profiling in glide mode (bladder +-500 cc, pitch mass +-0.15 m)")
+    a2.plot(log[:, 0], np.degrees(log[:, 5]))
+    for v in (33, -33):
+        a2.axhline(v, color="grey", ls=":")
+    a2.set_ylabel("pitch (deg)")
+    a2.set_xlabel("t (s)")
+    _box(a1, f"lake trial: 120 s to 20 m, 0.18 m/s, pitch +-33 deg\n"
+             f"model:      {m['time_to_bottom_s']:.0f} s to 20 m, {m['vertical_speed_m_s']:.2f} m/s, "
+             f"pitch +-{m['pitch_deg']:.0f} deg", loc=(0.02, 0.35))
+    return _save(fig, directory, "fig7_profile"), m
+
+
+def fig8_depth(directory, scale=1.0):
+    plt = _plt()
+    log, controller, score = _task_run("depth_hold", max(60.0, 300.0 * scale))
+    m = controller.metrics()
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    a1.plot(log[:, 0], -log[:, 2])
+    a1.axhline(15, color="grey", ls=":")
+    a1.invert_yaxis()
+    a1.set_ylabel("depth (m)")
+    a1.set_title("Fig. 8: depth keeping in thrust mode (elevator control)")
+    a2.plot(log[:, 0], np.linalg.norm(log[:, 7:10], axis=1))
+    a2.axhline(1.0, color="grey", ls=":")
+    a2.set_ylabel("speed (m/s)")
+    a2.set_xlabel("t (s)")
+    _box(a1, f"lake trial: 15 m at 1 m/s\nmodel: {m['mean_depth_m']:.2f} m at {m['speed_m_s']:.2f} m/s, "
+             f"max error {m['max_depth_error_after_settling_m']:.2f} m", loc=(0.35, 0.95))
+    return _save(fig, directory, "fig8_depth"), m
+
+
+def fig9_turn_and_path(directory, scale=1.0):
+    plt = _plt()
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.6))
+    out = {}
+    for one_fin, style in ((False, "-"), (True, "--")):
+        log, controller, _ = _task_run("turning_circle", max(100.0, 300.0 * scale), one_fin=one_fin)
+        d = controller.metrics()["turning_diameter_m"]
+        out["one_fin" if one_fin else "both_fins"] = d
+        a1.plot(log[:, 1], -log[:, 3], style,
+                label=f"{'one fin wet' if one_fin else 'both fins'}: D = {d:.1f} m")
+    angle = np.linspace(0, 2 * np.pi, 200)
+    a1.plot(20 * np.cos(angle), 20 + 20 * np.sin(angle), ":", color="grey", label="pool: D = 40 m")
+    a1.set_aspect("equal")
+    a1.set_xlabel("xi (m)")
+    a1.set_ylabel("-zeta (m)")
+    a1.set_title("Fig. 9: turning circle, rudder 30 deg, 500 rev/min")
+    a1.legend(fontsize=7)
+    log, controller, _ = _task_run("waypoint", max(100.0, 400.0 * scale))
+    path = controller.task.path
+    a2.plot(path[:, 0], path[:, 1], "o:", color="grey", label="preset path")
+    a2.plot(log[:, 1], -log[:, 3], label="model, rudder every 1 s")
+    a2.annotate("A", path[0], textcoords="offset points", xytext=(-12, 5))
+    a2.annotate("B", path[-1], textcoords="offset points", xytext=(5, 5))
+    a2.set_aspect("equal")
+    a2.set_xlabel("x = xi (m)")
+    a2.set_ylabel("y = -zeta (m)")
+    a2.set_title("Fig. 9: A to B by line-of-sight guidance")
+    a2.legend(fontsize=7)
+    out["waypoint"] = controller.metrics()
+    return _save(fig, directory, "fig9_turn_path"), out
+
+
+FIGURES = {"fig4": fig4_pitch, "fig5": fig5_helix_roll, "fig6": fig6_helix_rudder,
+           "fig7": fig7_profile, "fig8": fig8_depth, "fig9": fig9_turn_and_path}
+
+
+def make_figures(directory, scale: float = 1.0, only=None, progress=None) -> dict:
+    """Write the figures into ``directory``; returns {name: (path, numbers)}."""
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    out = {}
+    for name, fn in FIGURES.items():
+        if only and name not in only:
+            continue
+        out[name] = fn(directory, scale)
+        if progress is not None:
+            progress(1)
+    return out

@@ -1,0 +1,157 @@
+"""Offscreen videos of the paper's experiments and the task suite (H.264 MP4 via mediapy).
+
+The ffmpeg binary comes from the ``imageio-ffmpeg`` wheel (0.6.x bundles ffmpeg 7.0.2,
+which mediapy 1.2.7 can both write and read; ffmpeg 9 of imageio-ffmpeg 0.8 rejects
+mediapy's ``-vsync`` when reading), so no system install is needed.
+"""
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Callable, Iterator
+
+import mujoco
+import numpy as np
+
+from petrel_mj.errors import PetrelError
+
+DEFAULT_FPS = 30
+AUTO_CLIP_SECONDS = 20.0  # with speedup None, the clip lasts at most this long
+
+
+def configure_ffmpeg() -> str:
+    """Point mediapy at the bundled ffmpeg; return its path."""
+    import imageio_ffmpeg
+    import mediapy
+
+    path = imageio_ffmpeg.get_ffmpeg_exe()
+    mediapy.set_ffmpeg(path)
+    return path
+
+
+def frame_source(name: str, seconds: float | None, frame_interval: float, seed: int = 0):
+    """(model, data, total seconds, iterator of frame times) for an experiment or a task.
+
+    Experiments (``petrel_mj.experiments.EXPERIMENTS``) advance the MuJoCo model by
+    whole steps between frames; tasks run their baseline controller and give one frame
+    every k control steps, so their frame interval is a multiple of the control step.
+    Returns also the frame interval actually used (s of simulated time).
+    """
+    from petrel_mj.experiments import EXPERIMENTS
+
+    if name in EXPERIMENTS:
+        from petrel_mj.sim import Simulation
+
+        exp = EXPERIMENTS[name]
+        sim = Simulation()
+        sim.reset(exp.controls)
+        total = exp.duration if seconds is None else seconds
+        nper = max(1, int(round(frame_interval / sim.timestep)))
+
+        def frames() -> Iterator[float]:
+            yield sim.time
+            while sim.time < total - 1e-9:
+                sim.step(nper)
+                yield sim.time
+
+        return sim.model, sim.data, total, nper * sim.timestep, frames()
+    import tasks
+    from tasks.controllers import baseline_for
+
+    if name not in tasks.ALL:
+        raise PetrelError(f"unknown experiment or task '{name}' (experiments: "
+                          f"{', '.join(EXPERIMENTS)}; tasks: {', '.join(tasks.ALL)})")
+    env = tasks.load(name, task_kwargs={"random": seed})
+    controller = baseline_for(env)
+    dt = env.control_timestep()
+    total = env.task.time_limit if seconds is None else min(seconds, env.task.time_limit)
+    k = max(1, int(round(frame_interval / dt)))
+
+    def frames() -> Iterator[float]:
+        timestep = env.reset()
+        controller.reset()
+        yield env.physics.data.time
+        steps = 0
+        while not timestep.last() and env.physics.data.time < total - 1e-9:
+            timestep = env.step(controller(timestep))
+            steps += 1
+            if steps % k == 0:
+                yield env.physics.data.time
+
+    physics = env.physics
+    return physics.model.ptr, physics.data.ptr, total, k * dt, frames()
+
+
+@contextlib.contextmanager
+def _atomic_video_path(path: Path):
+    path = Path(path)
+    if path.suffix.lower() != ".mp4":
+        raise PetrelError(f"video output '{path}' must end in .mp4")
+    directory = path.parent if str(path.parent) else Path(".")
+    if not directory.is_dir():
+        raise PetrelError(f"cannot write video '{path}': directory '{directory}' does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".tmp.mp4", dir=directory)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def record(name: str, output, *, camera: str = "chase", seconds: float | None = None,
+           speedup: float | None = None, width: int = 640, height: int = 480,
+           fps: int = DEFAULT_FPS, seed: int = 0,
+           progress: Callable[[int, int], None] | None = None) -> dict:
+    """Render ``name`` (experiment or task) to an MP4; returns what was written.
+
+    ``speedup``: simulated seconds per video second (None: so that the clip lasts at
+    most 20 s). Width and height must be even (H.264 4:2:0).
+    """
+    import mediapy
+
+    from petrel_mj.render import Renderer
+
+    if width % 2 or height % 2 or width < 16 or height < 16:
+        raise PetrelError(f"--width and --height must be even and >= 16, got {width}x{height}")
+    if seconds is not None and not (math.isfinite(seconds) and seconds > 0):
+        raise PetrelError(f"--seconds must be positive, got {seconds}")
+    if speedup is not None and not (math.isfinite(speedup) and speedup > 0):
+        raise PetrelError(f"--speedup must be positive, got {speedup}")
+    configure_ffmpeg()
+    if speedup is None:
+        from petrel_mj.experiments import EXPERIMENTS
+
+        duration = seconds
+        if duration is None:
+            if name in EXPERIMENTS:
+                duration = EXPERIMENTS[name].duration
+            else:
+                import tasks
+
+                duration = tasks.load(name).task.time_limit if name in tasks.ALL else 1.0
+        speedup = max(1.0, duration / AUTO_CLIP_SECONDS)
+    model, data, total, interval, frames = frame_source(name, seconds, speedup / fps, seed)
+    video_fps = speedup / interval  # keeps playback at `speedup` whatever the frame interval
+    expected = int(math.floor(total / interval + 1e-9)) + 1
+    count = 0
+    with Renderer(model, width, height) as renderer:
+        renderer.camera_id(camera)  # unknown camera: fail before rendering anything
+        with _atomic_video_path(Path(output)) as tmp:
+            with mediapy.VideoWriter(tmp, shape=(height, width), fps=video_fps,
+                                     codec="h264") as writer:
+                for _t in frames:
+                    writer.add_image(renderer.render(data, camera))
+                    count += 1
+                    if progress is not None:
+                        progress(count, expected)
+    return {"path": str(output), "frames": count, "fps": video_fps, "speedup": speedup,
+            "width": width, "height": height, "camera": camera, "simulated_s": total}

@@ -1,0 +1,167 @@
+"""MuJoCo model against the independent reference solver of the paper's equations.
+
+Both engines run through petrel_mj.experiments.simulate (MuJoCo: implicitfast, dt 0.02;
+reference: LSODA, rtol 1e-9). Measured on the development machine:
+
+  case           speed    steady-velocity error   max position error / distance
+  helix-roll     0.219    2.4e-5                  1.5 cm / 430 m   (3.4e-5)
+  helix-rudder   0.191    2.1e-4                  0.8 cm / 186 m   (4.4e-5)
+  glide-down     0.256    1.8e-5                  0.6 cm / 145 m   (4.0e-5)
+  glide-up       0.255    1.8e-5                  0.6 cm / 145 m   (4.0e-5)
+  thrust         1.470    4e-8                    2.5 cm / 431 m   (5.9e-5)
+  thrust-turn    1.134    3.8e-4                  8.8 cm / 332 m   (2.7e-4)
+
+  transient, first 60 s of the rudder helix (8.3 m travelled): MuJoCo vs reference 2.4 mm;
+  MuJoCo with added mass vs MuJoCo without it 39 cm (160 times more).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from petrel_mj import Simulation, load
+from petrel_mj.experiments import eq11_speed
+from petrel_mj.model import hydro_flags
+
+# name -> (controls, duration in s); every set reaches a steady state within 70 % of the run
+CASES = {
+    "helix-roll": ({"dB": 7.0, "dlp": 0.1, "delta_r": 1.57}, 2000.0),
+    "helix-rudder": ({"dB": 7.0, "dlp": 0.1, "delta_v": 0.7}, 1000.0),
+    "glide-down": ({"dB": -5.0, "dlp": -0.05}, 600.0),
+    "glide-up": ({"dB": 5.0, "dlp": 0.05}, 600.0),
+    "thrust": ({"n": 10.0, "delta_h": 0.2}, 300.0),
+    "thrust-turn": ({"n": 8.33, "delta_v": 0.5, "delta_r": 0.3}, 300.0),
+}
+TAIL = 0.3  # steady state: mean over the last 30 % of the run
+
+
+def tail_mean(rows):
+    k0 = int((1 - TAIL) * len(rows))
+    return rows[k0:, 7:13].mean(axis=0), rows[k0:, 7:13].std(axis=0)
+
+
+def path_length(rows):
+    return float(np.sum(np.linalg.norm(np.diff(rows[:, 1:4], axis=0), axis=1)))
+
+
+SLOW = pytest.mark.slow  # a full paper experiment (each engine 0.5 to 2 s here)
+
+
+@pytest.fixture(scope="module", params=[pytest.param(n, marks=SLOW) if n.startswith("helix")
+                                        else n for n in CASES])
+def case(request, cached_simulate):
+    controls, duration = CASES[request.param]
+    mj = cached_simulate(controls, duration, "mujoco")
+    ref = cached_simulate(controls, duration, "reference")
+    return request.param, mj, ref
+
+
+def test_runs_are_steady(case):
+    name, mj, ref = case
+    for rows in (mj, ref):
+        mean, std = tail_mean(rows)
+        speed = np.linalg.norm(mean[:3])
+        assert speed > 0.1, name
+        assert np.all(std[:3] < 1e-3 * speed), (name, std)
+        assert np.all(np.isfinite(rows))
+
+
+def test_steady_velocities_agree(case):
+    """Within 1 % of each other: of the component itself, or of the speed (rates: of
+    speed / L) for components smaller than a tenth of that."""
+    name, mj, ref = case
+    a, _ = tail_mean(mj)
+    b, _ = tail_mean(ref)
+    speed = np.linalg.norm(b[:3])
+    length = load().L
+    scale = np.concatenate([np.full(3, speed), np.full(3, speed / length)])
+    tol = 0.01 * np.maximum(np.abs(b), 0.1 * scale)
+    assert np.all(np.abs(a - b) <= tol), (name, a, b)
+
+
+def test_positions_agree_all_along(case):
+    name, mj, ref = case
+    assert mj.shape == ref.shape
+    np.testing.assert_allclose(mj[:, 0], ref[:, 0], rtol=0, atol=1e-6)
+    distance = path_length(ref)
+    error = np.linalg.norm(mj[:, 1:4] - ref[:, 1:4], axis=1).max()
+    assert error < 0.01 * distance, (name, error, distance)
+
+
+@SLOW
+def test_helix_turns_agree(cached_simulate):
+    """The accumulated heading (unwrapped psi) of the helices agrees too."""
+    for name in ("helix-roll", "helix-rudder"):
+        controls, duration = CASES[name]
+        mj = cached_simulate(controls, duration, "mujoco")
+        ref = cached_simulate(controls, duration, "reference")
+        turned = abs(ref[-1, 6] - ref[0, 6])
+        assert turned > math.pi / 2
+        assert np.abs(mj[:, 6] - ref[:, 6]).max() < 0.01 * turned
+
+
+def test_transient_tests_the_added_mass(cached_simulate):
+    """Steady states do not depend on M_A; the first minute of the rudder helix does."""
+    controls = CASES["helix-rudder"][0]
+    mj = cached_simulate(controls, 60.0, "mujoco", sample=0.5)
+    ref = cached_simulate(controls, 60.0, "reference", sample=0.5)
+    sim = Simulation(flags=hydro_flags(added_mass=False))
+    sim.reset(controls)
+    rigid = sim.run(60.0, 0.5)
+    distance = path_length(ref)
+    assert distance > 5.0
+    err = np.linalg.norm(mj[:, 1:4] - ref[:, 1:4], axis=1).max()
+    err_rigid = np.linalg.norm(rigid[:, 1:4] - ref[:, 1:4], axis=1).max()
+    assert err < 1e-3 * distance  # measured 2.4 mm in 8.3 m
+    assert err_rigid > 0.02 * distance  # measured 0.39 m
+    assert err_rigid > 20 * err
+
+
+# --------------------------------------------------------------------------- closed-form steady states
+def test_steady_glide_matches_statics(cached_simulate):
+    """Glide (n = 0, fins 0): force and moment balance in closed form.
+
+    x: q_d X'0 + dB sin(theta) = 0                      -> V (eq. 11 with n = 0)
+    y: q_d Y'a alpha + dB cos(theta) = 0                -> alpha (eq. 11)
+    N: q_d L N'a alpha + l_b dB cos(theta) - W x_G cos(theta) + W y_G sin(theta) = 0
+       -> tan(theta) = (W Y'a x_G - dB (Y'a l_b - L N'a)) / (W Y'a y_G)
+    (the paper's printed eq. (12) has this shape but, as printed, gives -0.48 rad here:
+    its dB term carries an extra factor m and the opposite sign).
+    """
+    p = load()
+    c = p.coefficients
+    for name in ("glide-down", "glide-up"):
+        controls, duration = CASES[name]
+        dB, dlp = controls["dB"], controls["dlp"]
+        m = p.mass
+        weight = m * p.g
+        x_g = (p.roll_mass.m * p.l_rx + p.pitch_mass.m * (p.l_p + dlp) + p.main_mass.m * p.l_xh) / m
+        y_g = (p.roll_mass.m * p.l_rr + p.main_mass.m * p.l_yh) / m
+        theta = math.atan((weight * c["Ya"] * x_g - dB * (c["Ya"] * p.l_b - p.L * c["Na"]))
+                          / (weight * c["Ya"] * y_g))
+        speed = eq11_speed(p, 0.0, dB, theta)
+        alpha = -2 * dB * math.cos(theta) / (p.rho * speed ** 2 * p.S * c["Ya"])
+        for engine in ("mujoco", "reference"):
+            rows = cached_simulate(controls, duration, engine)
+            mean, _ = tail_mean(rows)
+            k0 = int((1 - TAIL) * len(rows))
+            assert rows[k0:, 5].mean() == pytest.approx(theta, rel=0.01), (name, engine)
+            assert np.linalg.norm(mean[:3]) == pytest.approx(speed, rel=0.01), (name, engine)
+            assert math.atan2(-mean[1], mean[0]) == pytest.approx(alpha, rel=0.01), (name, engine)
+    # glide-down: theta = -0.1337 rad, V = 0.2556 m/s
+
+
+def test_steady_thrust_matches_eq11(cached_simulate):
+    """Thrust mode, dB = 0: V = eq. (11) and alpha_t = -Y'dh delta_h / Y'a."""
+    p = load()
+    controls, duration = CASES["thrust"]
+    speed = eq11_speed(p, controls["n"])
+    alpha = -p.coefficients["Ydh"] * controls["delta_h"] / p.coefficients["Ya"]
+    assert speed == pytest.approx(1.4701, abs=1e-4)
+    assert alpha == pytest.approx(0.0136, abs=1e-6)
+    for engine in ("mujoco", "reference"):
+        mean, _ = tail_mean(cached_simulate(controls, duration, engine))
+        assert np.linalg.norm(mean[:3]) == pytest.approx(speed, rel=0.01)
+        assert math.atan2(-mean[1], mean[0]) == pytest.approx(alpha, rel=0.01)
