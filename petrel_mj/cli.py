@@ -1,4 +1,4 @@
-"""Command line: ``petrel-mj simulate``, ``experiment`` and ``run``.
+"""Command line: ``petrel-mj simulate``, ``experiment``, ``run``, ``video``, ``figures``, ``report``.
 
 Bad input (unknown control, value outside Table I, NaN, unreadable vehicle file,
 output not writable) prints one line ``petrel-mj: error: ...`` and exits with 2.
@@ -225,6 +225,72 @@ def cmd_run(args) -> int:
     return 0
 
 
+def cmd_video(args) -> int:
+    from petrel_mj.render import backend_message
+    from petrel_mj.video import record
+
+    bar = {}
+
+    def progress(done, expected):
+        if "bar" not in bar and sys.stderr.isatty():
+            from tqdm import tqdm
+
+            bar["bar"] = tqdm(total=expected, desc="render", unit="frame", leave=False)
+        if "bar" in bar:
+            bar["bar"].update(1)
+
+    try:
+        info = record(args.name, args.output, camera=args.camera, seconds=args.seconds,
+                      speedup=args.speedup, width=args.width, height=args.height, seed=args.seed,
+                      progress=progress)
+    finally:
+        if "bar" in bar:
+            bar["bar"].close()
+    print(backend_message(), file=sys.stderr)
+    print(f"wrote {info['path']}: {info['frames']} frames {info['width']}x{info['height']} at "
+          f"{info['fps']:g} fps, {info['simulated_s']:g} s simulated at {info['speedup']:g}x, "
+          f"camera {info['camera']}")
+    return 0
+
+
+def _output_dir(text):
+    path = Path(text)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CliError(f"cannot create output directory '{path}': {exc.strerror or exc}") from None
+    if not os.access(path, os.W_OK):
+        raise CliError(f"output directory '{path}' is not writable")
+    return path
+
+
+def cmd_figures(args) -> int:
+    from petrel_mj.figures import FIGURES, make_figures
+
+    out = _output_dir(args.output)
+    progress = _Progress(len(FIGURES), "figures")
+    try:
+        result = make_figures(out, scale=args.scale, progress=progress)
+    finally:
+        progress.close()
+    for name, (path, _numbers) in result.items():
+        print(f"{name}: {path}")
+    return 0
+
+
+def cmd_report(args) -> int:
+    from petrel_mj.report import write_report
+
+    out = _output_dir(args.output)
+    progress = _Progress(3 + 6 + (2 if args.videos else 0), "report")
+    try:
+        path = write_report(out, scale=args.scale, videos=args.videos, progress=progress)
+    finally:
+        progress.close()
+    print(f"wrote {path} and {path.with_suffix('.html')}")
+    return 0
+
+
 class _Parser(argparse.ArgumentParser):
     """Usage errors as one line, like every other error of the CLI."""
 
@@ -267,6 +333,29 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--vehicle", default=None)
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("video", help="offscreen MP4 of an experiment or a task (baseline controller)")
+    p.add_argument("name", help="experiment (helix-roll, helix-rudder, thrust-800rpm) or task name")
+    p.add_argument("--output", required=True, help="FILE.mp4")
+    p.add_argument("--camera", default="chase", help="chase, side or top")
+    p.add_argument("--seconds", type=_positive("--seconds"), default=None, help="simulated seconds")
+    p.add_argument("--speedup", type=_positive("--speedup"), default=None,
+                   help="simulated seconds per video second (default: a clip of at most 20 s)")
+    p.add_argument("--width", type=int, default=640)
+    p.add_argument("--height", type=int, default=480)
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=cmd_video)
+
+    p = sub.add_parser("figures", help="PNG figures mirroring the paper's Figs. 4 to 9")
+    p.add_argument("--output", required=True, help="directory")
+    p.add_argument("--scale", type=_positive("--scale"), default=1.0, help="shorten runs (0..1)")
+    p.set_defaults(func=cmd_figures)
+
+    p = sub.add_parser("report", help="report.md and report.html: every experiment, paper vs model")
+    p.add_argument("--output", required=True, help="directory")
+    p.add_argument("--scale", type=_positive("--scale"), default=1.0, help="shorten runs (0..1)")
+    p.add_argument("--no-videos", dest="videos", action="store_false", help="skip the short videos")
+    p.set_defaults(func=cmd_report)
     return parser
 
 

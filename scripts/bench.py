@@ -62,6 +62,24 @@ def main():
             walls.append(time.perf_counter() - t0)
         print(f"  {engine:<10} wall {statistics.median(walls):7.3f} s   final u = {rows[-1, 7]:.5f} m/s")
 
+    print("\noffscreen rendering, chase camera, rudder helix (decorated scene: fog, snow, trail)")
+    from petrel_mj.render import Renderer, backend_message
+
+    sim = Simulation(params)
+    sim.reset(EXPERIMENTS["helix-rudder"].controls)
+    for width, height in ((640, 480), (320, 240)):
+        with Renderer(sim.model, width, height) as renderer:
+            for _ in range(5):
+                renderer.render(sim.data)
+            nframes = 30
+            t0 = time.perf_counter()
+            for _ in range(nframes):
+                sim.step(25)
+                renderer.render(sim.data)
+            fps = nframes / (time.perf_counter() - t0)
+        print(f"  {width}x{height}: {fps:6.1f} frames/s (0.5 s of simulation between frames)")
+    print(f"  {backend_message()}")
+
 
 if __name__ == "__main__":
     main()

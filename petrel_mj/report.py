@@ -1,0 +1,235 @@
+"""``petrel-mj report``: every experiment of the paper, paper against model, in one page.
+
+Writes ``report.md`` and ``report.html`` (same content) with one table of paper value,
+simulated value and difference per metric, the figures of :mod:`petrel_mj.figures`,
+links to short videos, and the open points stated plainly.
+"""
+from __future__ import annotations
+
+import datetime
+import html
+import math
+import os
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from petrel_mj import __version__
+
+OPEN_POINTS = [
+    "Roll-mass helix (Fig. 5): with the printed coefficients the model turns much wider than the "
+    "paper's 44.3 m while its steady u, v and alpha match within a few per cent. Some roll-plane "
+    "coefficient the paper used is missing from its Table III (MODEL_NOTES 8). The default vehicle "
+    "is not fitted to hide this.",
+    "The paper prints the helix period and rise per half turn (its own yaw rates give 2 pi / q = "
+    "273 s for the rudder helix where it prints 136 s); the tables compare full turns, twice the "
+    "printed values.",
+    "The pitch-mass sign: the paper's Figs. 5 and 6 state dlp = -0.1 m but their glide state needs "
+    "the mass moved forward; the replays use dlp = +0.1 m (this project: dlp > 0 toward the nose).",
+    "Figs. 7 to 9 are lake and pool trials, measurements rather than model output; the model's "
+    "numbers stand beside them without being fitted (bladder 500 cc and pitch mass 0.15 m give a "
+    "steeper, faster glide in the model than in the lake).",
+    "The pool's 40 m turning circle had one vertical fin wet; the model halves the rudder "
+    "coefficients to mimic it, a crude stand-in for the real flow.",
+]
+
+
+def _pct(sim, ref):
+    if ref is None or not isinstance(ref, (int, float)) or ref == 0:
+        return "-"
+    return f"{100.0 * (sim - ref) / abs(ref):+.1f} %"
+
+
+def _fmt(x):
+    if x is None:
+        return "-"
+    if isinstance(x, str):
+        return x
+    return f"{x:.4g}"
+
+
+def collect(scale: float = 1.0, progress=None) -> list[dict]:
+    """Run every experiment; one dict per experiment with rows (metric, paper, model, diff)."""
+    from petrel_mj.experiments import EXPERIMENTS, run_experiment
+
+    sections = []
+    for name in ("helix-roll", "helix-rudder", "thrust-800rpm"):
+        exp = EXPERIMENTS[name]
+        duration = max(100.0, exp.duration * scale)
+        _, m, paper = run_experiment(name, duration=duration)
+        _, m_ref, _ = run_experiment(name, duration=duration, engine="reference")
+        keys = (["diameter_m", "period_s", "rise_per_turn_m"] if exp.helix else ["speed"]) + \
+            ["u", "v", "w", "q", "alpha", "beta"]
+        rows = []
+        for k in keys:
+            ref = paper.get(k)
+            sim = m[k]
+            if k in ("alpha", "beta") and ref is not None:
+                diff = _pct(abs(sim), abs(ref)) + " (magnitudes)"
+            else:
+                diff = _pct(sim, ref)
+            rows.append((k, _fmt(ref), _fmt(sim), diff, _fmt(m_ref[k])))
+        sections.append({"name": name, "figure": exp.figure, "controls": exp.controls,
+                         "rows": rows, "note": exp.note, "reference": True})
+        if progress:
+            progress(1)
+    return sections
+
+
+def task_sections(figure_numbers: dict) -> list[dict]:
+    """Tables for Figs. 4, 7, 8, 9 and the mode switch from the figure runs."""
+    out = []
+    fig4 = figure_numbers.get("fig4", (None, {}))[1]
+    if fig4:
+        rows = []
+        for dh in (0.05, 0.1, 0.2):
+            w, nw = fig4[f"wings_dh{dh:g}"], fig4[f"no_wings_dh{dh:g}"]
+            rows.append((f"overshoot, dh = {dh:g} rad", "none with wings",
+                         f"{w['overshoot_percent']:.1f} % / {nw['overshoot_percent']:.1f} %",
+                         "wings / no wings", "-"))
+            rows.append((f"pitch reached, dh = {dh:g} rad", "higher with wings",
+                         f"{w['final_pitch_deg']:.1f} / {nw['final_pitch_deg']:.1f} deg",
+                         "wings / no wings", "-"))
+        out.append({"name": "pitch-step", "figure": "Fig. 4", "rows": rows,
+                    "note": "Y'a = 11 (wings) or 4 (no wings), n = 800 rev/min, u0 = 0.01 m/s"})
+    fig7 = figure_numbers.get("fig7", (None, {}))[1]
+    if fig7:
+        out.append({"name": "profile (lake trial)", "figure": "Fig. 7", "rows": [
+            ("time to 20 m (s)", "120", _fmt(fig7["time_to_bottom_s"]), _pct(fig7["time_to_bottom_s"], 120.0), "-"),
+            ("vertical speed (m/s)", "0.18", _fmt(fig7["vertical_speed_m_s"]), _pct(fig7["vertical_speed_m_s"], 0.18), "-"),
+            ("pitch (deg)", "33", _fmt(fig7["pitch_deg"]), _pct(fig7["pitch_deg"], 33.0), "-")],
+            "note": "measurement against model; baseline glide state machine"})
+    fig8 = figure_numbers.get("fig8", (None, {}))[1]
+    if fig8:
+        out.append({"name": "depth keeping (lake trial)", "figure": "Fig. 8", "rows": [
+            ("depth (m)", "15", _fmt(fig8["mean_depth_m"]), _pct(fig8["mean_depth_m"], 15.0), "-"),
+            ("speed (m/s)", "1", _fmt(fig8["speed_m_s"]), _pct(fig8["speed_m_s"], 1.0), "-"),
+            ("max depth error after settling (m)", "-", _fmt(fig8["max_depth_error_after_settling_m"]), "-", "-")],
+            "note": "baseline cascade depth controller on the elevator"})
+    fig9 = figure_numbers.get("fig9", (None, {}))[1]
+    if fig9:
+        out.append({"name": "turning circle and path (pool trials)", "figure": "Fig. 9", "rows": [
+            ("turning diameter, one fin wet (m)", "40", _fmt(fig9["one_fin"]), _pct(fig9["one_fin"], 40.0), "-"),
+            ("turning diameter, both fins (m)", "-", _fmt(fig9["both_fins"]), "-", "-"),
+            ("A to B: final distance to B (m)", "reached", _fmt(fig9["waypoint"]["distance_to_b_m"]), "-", "-")],
+            "note": "rudder 30 deg at 500 rev/min; rudder updated once per second on the path"})
+    return out
+
+
+def _blocks(sections, figures, videos, scale):
+    blocks = [("h1", "PETREL in MuJoCo: the paper's experiments, paper against model"),
+              ("p", f"petrel-mj {__version__}, MuJoCo {mujoco.__version__}, "
+                    f"{datetime.date.today().isoformat()}; durations scaled by {scale:g}. "
+                    "Helix periods and rises are per full turn (twice the paper's half-turn "
+                    "figures). The last column is the independent scipy reference solver of eq. (8).")]
+    header = ("metric", "paper", "model (MuJoCo)", "difference", "reference solver")
+    for s in sections:
+        blocks.append(("h2", f"{s['figure']}: {s['name']}"))
+        if s.get("controls"):
+            blocks.append(("p", "controls: " + ", ".join(f"{k} = {v:g}" for k, v in s["controls"].items())))
+        blocks.append(("table", header, s["rows"]))
+        if s.get("note"):
+            blocks.append(("p", f"Note: {s['note']}."))
+    if figures:
+        blocks.append(("h2", "Figures"))
+        for name, (path, _) in figures.items():
+            blocks.append(("img", os.path.basename(path), name))
+    if videos:
+        blocks.append(("h2", "Videos"))
+        blocks.append(("ul", [f"[{os.path.basename(v['path'])}]({os.path.basename(v['path'])}): "
+                              f"{v['name']}, {v['camera']} camera, {v['frames']} frames, "
+                              f"{v['speedup']:g}x" for v in videos]))
+    blocks.append(("h2", "Open points"))
+    blocks.append(("ul", OPEN_POINTS))
+    return blocks
+
+
+def _markdown(blocks) -> str:
+    out = []
+    for b in blocks:
+        kind = b[0]
+        if kind == "h1":
+            out.append(f"# {b[1]}\n")
+        elif kind == "h2":
+            out.append(f"## {b[1]}\n")
+        elif kind == "p":
+            out.append(f"{b[1]}\n")
+        elif kind == "table":
+            out.append("| " + " | ".join(b[1]) + " |")
+            out.append("|" + "---|" * len(b[1]))
+            out.extend("| " + " | ".join(str(c) for c in row) + " |" for row in b[2])
+            out.append("")
+        elif kind == "img":
+            out.append(f"![{b[2]}]({b[1]})\n")
+        elif kind == "ul":
+            out.extend(f"- {item}" for item in b[1])
+            out.append("")
+    return "\n".join(out)
+
+
+def _html(blocks) -> str:
+    import re
+
+    def inline(text):
+        text = html.escape(text)
+        return re.sub(r"\[([^\]]+)\]\(([^)]+)\)", r'<a href="\2">\1</a>', text)
+
+    out = ["<!doctype html><html><head><meta charset='utf-8'><title>PETREL report</title>",
+           "<style>body{font-family:sans-serif;max-width:60em;margin:auto}"
+           "table{border-collapse:collapse}td,th{border:1px solid #999;padding:2px 8px}"
+           "img{max-width:100%}</style></head><body>"]
+    for b in blocks:
+        kind = b[0]
+        if kind in ("h1", "h2"):
+            out.append(f"<{kind}>{inline(b[1])}</{kind}>")
+        elif kind == "p":
+            out.append(f"<p>{inline(b[1])}</p>")
+        elif kind == "table":
+            out.append("<table><tr>" + "".join(f"<th>{inline(h)}</th>" for h in b[1]) + "</tr>")
+            out.extend("<tr>" + "".join(f"<td>{inline(str(c))}</td>" for c in row) + "</tr>"
+                       for row in b[2])
+            out.append("</table>")
+        elif kind == "img":
+            out.append(f"<p><img src='{html.escape(b[1])}' alt='{html.escape(b[2])}'></p>")
+        elif kind == "ul":
+            out.append("<ul>" + "".join(f"<li>{inline(i)}</li>" for i in b[1]) + "</ul>")
+    out.append("</body></html>")
+    return "\n".join(out)
+
+
+def _write(path: Path, text: str):
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
+def write_report(directory, *, scale: float = 1.0, videos: bool = True, video_size=(320, 240),
+                 progress=None) -> Path:
+    """Run everything and write report.md, report.html, figures and videos into ``directory``."""
+    from petrel_mj.figures import make_figures
+
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    sections = collect(scale, progress)
+    figures = make_figures(directory, scale=scale, progress=progress)
+    sections += task_sections(figures)
+    clips = []
+    if videos:
+        from petrel_mj.video import record
+
+        for name, camera, seconds in (("helix-rudder", "chase", 300.0 * min(1.0, max(scale, 0.1))),
+                                      ("waypoint", "top", None)):
+            info = record(name, directory / f"{name}_{camera}.mp4", camera=camera,
+                          seconds=seconds, width=video_size[0], height=video_size[1])
+            clips.append({**info, "name": name})
+            if progress:
+                progress(1)
+    blocks = _blocks(sections, figures, clips, scale)
+    _write(directory / "report.md", _markdown(blocks))
+    _write(directory / "report.html", _html(blocks))
+    return directory / "report.md"
+
+
+def is_finite_number(x) -> bool:
+    return isinstance(x, (int, float, np.floating)) and math.isfinite(x)
