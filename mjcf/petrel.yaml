@@ -29,7 +29,7 @@ pitch_mass:
 
 main_mass:
   m: {value: 119.18, unit: kg, source: "Table II: m_h (hull, wings, fins and propeller)"}
-  l_xh: {value: -0.04505, unit: m, source: "MODEL_NOTES 5: not in the paper; trims x_G = 0 at dlp = 0"}
+  l_xh: {value: -0.04505286121832522, unit: m, source: "MODEL_NOTES 5: not in the paper; -(m_r l_rx + m_p l_p) / m_h = -0.04505 trims x_G = 0 at dlp = 0"}
   l_yh: {value: -0.02, unit: m, source: "Table II: l_hy"}
   J: {value: [1.1739, 87.324, 86.655], unit: kg*m^2, source: "Table II: J_xGh, J_yGh, J_zGh about its own centre"}
 

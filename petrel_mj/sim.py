@@ -106,25 +106,39 @@ class Simulation:
         mujoco.mj_forward(m, d)
 
     def step(self, nstep: int = 1) -> None:
-        """Advance ``nstep`` steps; raise :class:`SimulationDiverged` at the step that failed."""
+        """Advance ``nstep`` steps; raise :class:`SimulationDiverged` at the step that failed.
+
+        On failure the data is left at the last good state (before the failing step),
+        not at MuJoCo's automatic reset.
+        """
         m, d = self.model, self.data
         before = warning_counts(d)
         t_start = d.time
-        state = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_INTEGRATION))
-        mujoco.mj_getState(m, d, state, mujoco.mjtState.mjSTATE_INTEGRATION)
+        kind = mujoco.mjtState.mjSTATE_INTEGRATION
+        state = np.empty(mujoco.mj_stateSize(m, kind))
+        mujoco.mj_getState(m, d, state, kind)
         for _ in range(nstep):
             mujoco.mj_step(m, d)
         try:
             check_data(m, d, before, t_start)
-        except SimulationDiverged:
-            # replay the chunk one step at a time (deterministic) to say when it failed
-            mujoco.mj_setState(m, d, state, mujoco.mjtState.mjSTATE_INTEGRATION)
+        except SimulationDiverged as first:
+            # Replay the chunk one step at a time (deterministic) to find the failing step.
+            # MuJoCo's reset zeroed the warning counters, so compare against zero.
+            mujoco.mj_setState(m, d, state, kind)
+            zero = np.zeros(len(_WARNINGS), dtype=int)
+            good = state.copy()
             for _ in range(nstep):
+                for i, _name in _WARNINGS:
+                    d.warning[i].number = 0
+                mujoco.mj_getState(m, d, good, kind)
                 t = d.time
-                counts = warning_counts(d)
                 mujoco.mj_step(m, d)
-                check_data(m, d, counts, t)
-            raise
+                try:
+                    check_data(m, d, zero, t)
+                except SimulationDiverged:
+                    mujoco.mj_setState(m, d, good, kind)
+                    raise
+            raise first
 
     def paper_state(self) -> np.ndarray:
         """(t, xi, eta, zeta, phi, theta, psi, u, v, w, p, q, r) of the hull, paper frames."""

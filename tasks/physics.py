@@ -36,23 +36,38 @@ class Physics(mujoco.Physics):
         return physics
 
     def _reload_from_data(self, data):
+        self._diverged = None
         super()._reload_from_data(data)
         self.index = ModelIndex.of(self.model.ptr)
         self._ctrl_ids = np.array([self.index.actuator[n] for n in CONTROL_NAMES])
         self._fin_qpos = np.array([self.index.joint_qpos[j] for j in FIN_JOINTS])
 
     # -- stepping --------------------------------------------------------------------
+    def reset(self, keyframe_id=None):
+        """Reset the data; this also ends a diverged episode (see :meth:`step`)."""
+        self._diverged = None
+        super().reset(keyframe_id)
+
     def step(self, nstep: int = 1) -> None:
-        """Step; a MuJoCo warning or a non-finite state raises :class:`DivergedError`."""
+        """Step; a MuJoCo warning or a non-finite state raises :class:`DivergedError`.
+
+        After a divergence every further step raises again until :meth:`reset`
+        (``env.reset()``): MuJoCo has reset the data, and carrying on from there would
+        silently restart the episode.
+        """
+        if self._diverged is not None:
+            raise DivergedError(f"{self._diverged}; call reset() to start a new episode")
         t0 = float(self.data.time)
         try:
             super().step(nstep)
         except control.PhysicsError as exc:
-            raise DivergedError(f"PETREL physics diverged between t = {t0:.3f} s and "
-                                f"t = {t0 + nstep * self.timestep():.3f} s: {exc} "
-                                "(MuJoCo reset the state; the episode is stopped)") from exc
+            self._diverged = (f"PETREL physics diverged between t = {t0:.3f} s and "
+                              f"t = {t0 + nstep * self.timestep():.3f} s: {exc}")
+            raise DivergedError(f"{self._diverged} (MuJoCo reset the state; the episode is "
+                                "stopped)") from exc
         if not (np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all()):
-            raise DivergedError(f"PETREL physics diverged after t = {t0:.3f} s: non-finite state")
+            self._diverged = f"PETREL physics diverged after t = {t0:.3f} s: non-finite state"
+            raise DivergedError(self._diverged)
 
     # -- state in paper frames -----------------------------------------------------------
     def _free(self):

@@ -12,6 +12,7 @@ Rewards are products of ``dm_control.utils.rewards.tolerance`` terms, in [0, 1].
 from __future__ import annotations
 
 import collections
+import copy
 import math
 from typing import Any
 
@@ -157,13 +158,11 @@ class PetrelTask(base.Task):
         """Per-episode task state (targets, estimators); drawn from ``self.random``."""
 
     def observation_spec(self, physics):
-        """Specs from an observation, without consuming the episode's random numbers."""
-        saved = self.random.get_state()
-        try:
-            self.reset_task_state(physics)
-            observation = self.get_observation(physics)
-        finally:
-            self.random.set_state(saved)
+        """Specs from an observation of a scratch copy: the episode's state is untouched."""
+        scratch = copy.copy(self)
+        scratch._random = copy.deepcopy(self.random)
+        scratch.reset_task_state(physics)
+        observation = scratch.get_observation(physics)
         return collections.OrderedDict(
             (k, specs.Array(shape=np.shape(v), dtype=np.float64, name=k))
             for k, v in observation.items())
@@ -497,7 +496,11 @@ def _environment(task: PetrelTask, environment_kwargs):
     kwargs = {"time_limit": task.time_limit, "control_timestep": task.control_timestep,
               "legacy_step": False}
     kwargs.update(environment_kwargs or {})
-    return control.Environment(physics, task, **kwargs)
+    if "n_sub_steps" in kwargs:
+        kwargs.pop("control_timestep")
+    env = control.Environment(physics, task, **kwargs)
+    task.control_timestep = env.control_timestep()  # an override reaches the task's filters
+    return env
 
 
 @SUITE.add("thrust", "paper")

@@ -244,10 +244,10 @@ def test_total_mass(params):
 
 
 def test_centre_of_gravity_is_trimmed(params):
-    assert params.l_xh == pytest.approx(-0.04505, abs=1e-12)
+    assert params.l_xh == pytest.approx(-0.04505, abs=1e-5)  # MODEL_NOTES 5, rounded there
     x_g = (params.roll_mass.m * params.l_rx + params.pitch_mass.m * params.l_p
            + params.main_mass.m * params.l_xh) / params.mass
-    assert abs(x_g) < 1e-5
+    assert abs(x_g) < 1e-12
 
 
 def test_centre_of_gravity_check_detects_an_untrimmed_hull(tmp_path, raw):

@@ -167,10 +167,6 @@ def test_exactly_trimmed_vehicle_stays_at_rest():
     assert moved < 1e-8 and turned < 1e-8  # measured 5e-11 m and 1e-14 rad
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "package data: mjcf/petrel.yaml rounds main_mass.l_xh to -0.04505 m (exact trim "
-    "-0.0450529 m), which leaves x_G = 2.63e-6 m; at rest the vehicle pitches about "
-    "theta_eq = -x_G/h = -1.47e-4 rad and swings to -2.94e-4 rad > 1e-4 rad"))
 def test_default_vehicle_stays_at_rest():
     rows = _rest_run(load())
     assert np.abs(rows[:, 1:4] - rows[0, 1:4]).max() < 1e-4
@@ -399,18 +395,9 @@ def test_plain_mujoco_would_reset_silently(in_tmp_dir):
     assert sim.data.warning[int(mujoco.mjtWarning.mjWARN_BADQVEL)].number == 1
 
 
-STEP_REPLAY_BUG = (
-    "package bug in Simulation.step: when a chunk of several steps diverges on a step other "
-    "than its first, the replay cannot find the step. MuJoCo's bad-qpos/qvel/qacc handling "
-    "calls mj_resetData (which zeroes d.warning) and then sets the warning count to 1, and "
-    "mj_setState does not touch d.warning, so during the replay the count goes 1 -> 1 and "
-    "check_data never fires; step() then re-raises the first error, which names the chunk "
-    "start (t = 5.0000 s) instead of the failing step (t = 5.0200 s, as MuJoCo prints)")
-
-
 @pytest.mark.parametrize("how", [
     "huge-velocity",
-    pytest.param("huge-rate", marks=pytest.mark.xfail(strict=True, reason=STEP_REPLAY_BUG)),
+    "huge-rate",
     "timestep-1s-rk4"])
 def test_divergence_raises_with_the_time(how, in_tmp_dir):
     params = load()

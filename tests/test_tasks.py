@@ -196,16 +196,7 @@ class TestEveryTask:
         assert "t = " in str(error)
 
 
-# Tasks whose reset_task_state() holds episode state (targets drawn from the seed,
-# turn estimators, mission legs): observation_spec() calls it and so resets them.
-_SPEC_SIDE_EFFECT = pytest.mark.xfail(
-    strict=True, reason="observation_spec() calls reset_task_state(): mid-episode it redraws "
-    "the pitch target, resets the turn estimator or the mission legs (bug)")
-_SPEC_AFFECTED = {"pitch_step", "helix_roll", "helix_rudder", "turning_circle", "mode_switch"}
-
-
-@pytest.mark.parametrize("name", [pytest.param(n, marks=_SPEC_SIDE_EFFECT) if n in _SPEC_AFFECTED
-                                  else n for n in tasks.ALL])
+@pytest.mark.parametrize("name", tasks.ALL)
 def test_observation_spec_mid_episode_changes_nothing(name):
     def episode(ask_spec_at):
         env = _load(name, 1)
@@ -228,8 +219,6 @@ def test_observation_spec_mid_episode_changes_nothing(name):
         assert r_a == r_b
 
 
-@pytest.mark.xfail(strict=True, reason="after DivergedError the next step() silently continues "
-                   "the episode from MuJoCo's auto-reset state (bug)")
 def test_episode_stays_stopped_after_divergence():
     env = _load("helix_rudder")
     env.reset()
@@ -242,8 +231,6 @@ def test_episode_stays_stopped_after_divergence():
     env.step([0.1])
 
 
-@pytest.mark.xfail(strict=True, reason="environment_kwargs control_timestep is not passed to "
-                   "the task: estimators and baselines integrate with the class attribute (bug)")
 def test_control_timestep_override_reaches_the_task():
     try:
         env = tasks.load("helix_rudder", task_kwargs={"random": 0},
@@ -394,7 +381,7 @@ def test_profile_turns_at_bottom_and_surface():
           f"first bottom at t = {first_bottom:.0f} s")
 
 
-def test_turning_circle_one_fin_is_wider():
+def test_turning_circle_one_fin_is_wider(capsys):
     diameters = {}
     for one_fin in (False, True):
         env = _load("turning_circle", one_fin=one_fin)
@@ -405,8 +392,9 @@ def test_turning_circle_one_fin_is_wider():
         fitted = _circle_diameter(track[track[:, 0] > track[-1, 0] - 150.0, 1:])
         assert estimate == pytest.approx(fitted, rel=0.1)
         diameters[one_fin] = estimate
-    print(f"\nturning_circle (rudder 30 deg, 500 rev/min): {diameters[False]:.1f} m both fins, "
-          f"{diameters[True]:.1f} m one fin; pool: {POOL_DIAMETER_M:.0f} m (one fin wet)")
+    with capsys.disabled():
+        print(f"\nturning_circle (rudder 30 deg, 500 rev/min): {diameters[False]:.1f} m both fins, "
+              f"{diameters[True]:.1f} m one fin; pool: {POOL_DIAMETER_M:.0f} m (one fin wet)")
     assert diameters[True] > diameters[False]
 
 
@@ -451,15 +439,18 @@ def _trajectories(envs, steps=150):
     return [np.array(record) for record in out]
 
 
-@pytest.mark.parametrize("case", ["pitch_step_wings", "helix_rudder_Ya"])
+_VEHICLE_PAIRS = {  # (make A, make B): vehicles that differ only in Y'a (11 against 4)
+    "pitch_step_wings": (lambda: _load("pitch_step", wings=True),
+                         lambda: _load("pitch_step", wings=False)),
+    "helix_rudder_Ya": (lambda: _load("helix_rudder"),
+                        lambda: _load("helix_rudder", vehicle=petrel_mj.load().with_overrides(
+                            {"coefficients.Ya": 4.0}))),
+}
+
+
+@pytest.mark.parametrize("case", sorted(_VEHICLE_PAIRS))
 def test_interleaved_vehicles_do_not_interact(case):
-    if case == "pitch_step_wings":
-        make_a = lambda: _load("pitch_step", wings=True)  # noqa: E731
-        make_b = lambda: _load("pitch_step", wings=False)  # noqa: E731
-    else:
-        narrow = petrel_mj.load().with_overrides({"coefficients.Ya": 4.0})
-        make_a = lambda: _load("helix_rudder")  # noqa: E731
-        make_b = lambda: _load("helix_rudder", vehicle=narrow)  # noqa: E731
+    make_a, make_b = _VEHICLE_PAIRS[case]
     assert make_a().task.params.coefficients["Ya"] != make_b().task.params.coefficients["Ya"]
     (alone_a,), (alone_b,) = _trajectories([make_a()]), _trajectories([make_b()])
     mixed_a, mixed_b = _trajectories([make_a(), make_b()])
