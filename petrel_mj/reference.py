@@ -20,7 +20,7 @@ from scipy.integrate import solve_ivp
 
 from hydro.forces import hydro_wrench, munk_wrench
 from petrel_mj import frames
-from petrel_mj.params import VehicleParams, control_vector, load
+from petrel_mj.params import CONTROL_NAMES, VehicleParams, control_vector, load
 from petrel_mj.sim import STATE_COLUMNS
 
 
@@ -67,14 +67,19 @@ class ReferenceModel:
         params: vehicle (default: the paper's PETREL).
         controls: Table I controls by name (unspecified are 0).
         munk: include added-mass Coriolis terms -C_A(nu) nu (off in the paper).
+        check: validate the controls against Table I (solvers switch it off).
         viscous, propeller, hydrostatic: switch the force terms (for tests).
         gravity: include weight (and buoyancy, which is tied to it: B = m g).
     """
 
     def __init__(self, params: VehicleParams | None = None, controls: Mapping | None = None, *,
-                 munk=False, viscous=True, propeller=True, hydrostatic=True):
+                 munk=False, viscous=True, propeller=True, hydrostatic=True, check=True):
         self.params = params if params is not None else load()
-        self.controls = control_vector(controls or {}, self.params)
+        if check:
+            self.controls = control_vector(controls or {}, self.params)
+        else:  # solvers probe outside Table I on the way to a solution
+            self.controls = {name: 0.0 for name in CONTROL_NAMES}
+            self.controls.update({k: float(v) for k, v in (controls or {}).items()})
         self.flags = (viscous, propeller, hydrostatic)
         self.munk = munk
         ctl = self.controls
