@@ -291,6 +291,82 @@ def cmd_report(args) -> int:
     return 0
 
 
+def cmd_trim(args) -> int:
+    from petrel_mj import equilibrium as eq
+    from petrel_mj.params import control_vector
+
+    params = _load_vehicle(args.vehicle)
+    if args.glide_angle is not None:
+        if args.speed is None:
+            raise CliError("--glide-angle needs --speed (m/s)")
+        gamma = math.radians(args.glide_angle)
+        out = eq.glide_controls(params, gamma, args.speed)
+        analytic = eq._glide_inverse_eq12(params, gamma, args.speed)
+        theta_eq12 = eq.eq12_glide_pitch(params, analytic[0], analytic[1])
+        print(f"straight glide at {args.glide_angle:g} deg and {args.speed:g} m/s "
+              f"({'inside' if out['feasible'] else 'OUTSIDE'} Table I)")
+        rows = [("dB (N)", analytic[0], out["dB"]), ("dlp (m)", analytic[1], out["dlp"]),
+                ("theta (deg)", math.degrees(theta_eq12), math.degrees(out["theta"])),
+                ("alpha (rad)", math.atan2(-analytic[3], analytic[2]), out["alpha"])]
+        _table(rows, "eq. (11)/(12)")
+        return 0
+    if args.level_thrust is not None:
+        n = args.level_thrust
+        out = eq.level_thrust(params, n, delta_b=args.dB, theta=math.radians(args.pitch))
+        print(f"level thrust flight at n = {n:g} rev/s, dB = {args.dB:g} N, pitch {args.pitch:g} deg "
+              f"({'inside' if out['feasible'] else 'OUTSIDE'} Table I)")
+        analytic = eq.eq11(params, {"n": n, "dB": args.dB, "dlp": out["dlp"]}, math.radians(args.pitch))
+        rows = [("delta_h (rad)", analytic["delta_h"], out["delta_h"]), ("dlp (m)", None, out["dlp"]),
+                ("speed (m/s)", analytic["V"], out["speed"])]
+        _table(rows, "eq. (11)")
+        return 0
+    controls = control_vector(parse_controls(args.controls), params)
+    state = eq.trim(params, controls)
+    glide = controls["n"] == 0
+    theta_a = eq.eq12_glide_pitch(params, controls["dB"], controls["dlp"]) if glide else \
+        eq.eq13_thrust_pitch(params, controls["delta_h"], controls["dlp"],
+                             eq.eq11(params, controls, 0.0)["V"])
+    a = eq.eq11(params, controls, theta_a)
+    d = state.as_dict()
+    print("steady state, controls " + ", ".join(f"{k}={v:g}" for k, v in controls.items())
+          + f" (residual {state.residual:.1e})")
+    rows = [("theta (deg)", math.degrees(theta_a), math.degrees(d["theta"])),
+            ("phi (deg)", None, math.degrees(d["phi"])),
+            ("speed V (m/s)", a["V"], d["speed"]), ("alpha (rad)", a["alpha"], d["alpha"]),
+            ("beta (rad)", None, d["beta"])]
+    for k in ("u", "v", "w", "p", "q", "r", "climb_rate", "glide_ratio", "diameter_m",
+              "period_s", "rise_per_turn_m"):
+        rows.append((k, None, d[k]))
+    _table(rows, "eq. (12)" if glide else "eq. (13)" + "/(11)")
+    gap = eq.eq11_gap(params, state)
+    if abs(gap["speed_gap_percent"]) > 0.01:
+        print(f"eq. (11) speed at the model's pitch: {gap['speed_eq11']:.4g} m/s, "
+              f"{gap['speed_gap_percent']:+.2f} % from the model; the surge line's Coriolis and "
+              f"centripetal terms dropped by eq. (10) ({gap['surge_coriolis_N']:+.3g} N against a "
+              f"drive of {gap['surge_drive_N']:.3g} N) account for "
+              f"{gap['speed_eq11_plus_coriolis']:.4g} m/s")
+    return 0
+
+
+def _table(rows, analytic_name):
+    print(f"{'quantity':<18}{analytic_name:>16}{'numerical trim':>16}")
+    for name, a, n in rows:
+        print(f"{name:<18}{_format(a):>16}{_format(n):>16}")
+
+
+def cmd_maneuverability(args) -> int:
+    from petrel_mj.maneuver import DOF, INDEX_NAMES, mode_table
+
+    params = _load_vehicle(args.vehicle)
+    table = mode_table(params)
+    print("control authority: change of each index (eqs. 14-19) with its actuators at full range,")
+    print("at the steady speed of each mode (m/s^2 or rad/s^2)")
+    print(f"{'index':<14}" + "".join(f"{row['mode'] + ' (%.2f m/s)' % row['speed']:>24}" for row in table))
+    for k in INDEX_NAMES:
+        print(f"{k + ' ' + DOF[k]:<14}" + "".join(f"{row[k]:>24.4g}" for row in table))
+    return 0
+
+
 class _Parser(argparse.ArgumentParser):
     """Usage errors as one line, like every other error of the CLI."""
 
@@ -333,6 +409,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--vehicle", default=None)
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("trim", help="equilibrium: eqs. (10)-(13) beside the numerical trim")
+    p.add_argument("--controls", default="", help="steady state for these controls")
+    p.add_argument("--glide-angle", type=_finite, default=None, help="inverse: glide path angle, deg")
+    p.add_argument("--speed", type=_positive("--speed"), default=None, help="inverse: speed, m/s")
+    p.add_argument("--level-thrust", type=_finite, default=None, metavar="N",
+                   help="elevator and pitch mass for level flight at N rev/s")
+    p.add_argument("--dB", type=_finite, default=0.0, help="with --level-thrust: net buoyancy, N")
+    p.add_argument("--pitch", type=_finite, default=0.0, help="with --level-thrust: pitch, deg")
+    p.add_argument("--vehicle", default=None)
+    p.set_defaults(func=cmd_trim)
+
+    p = sub.add_parser("maneuverability", help="eqs. (14)-(19): glide against thrust mode")
+    p.add_argument("--vehicle", default=None)
+    p.set_defaults(func=cmd_maneuverability)
 
     p = sub.add_parser("video", help="offscreen MP4 of an experiment or a task (baseline controller)")
     p.add_argument("name", help="experiment (helix-roll, helix-rudder, thrust-800rpm) or task name")

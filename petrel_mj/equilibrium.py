@@ -114,9 +114,12 @@ class Trim:
     def beta(self) -> float:
         return math.asin(max(-1.0, min(1.0, -self.nu[2] / self.speed))) if self.speed else 0.0
 
+    STRAIGHT = 1e-9  # rad/s: a smaller turn rate is a straight path (numerical zero)
+
     @property
     def psi_dot(self) -> float:
-        return cardan_rates(self.phi, self.theta, *self.nu[3:6])[2]
+        rate = cardan_rates(self.phi, self.theta, *self.nu[3:6])[2]
+        return 0.0 if abs(rate) < self.STRAIGHT else rate
 
     @property
     def earth_velocity(self) -> np.ndarray:
@@ -220,10 +223,7 @@ def glide_controls(params: VehicleParams, path_angle: float, speed: float, *,
         raise ValueError(f"path angle {path_angle} rad must lie in (-pi/2, pi/2) and not be 0")
     if not (math.isfinite(speed) and speed > 0):
         raise ValueError(f"speed {speed} m/s must be positive")
-    c = params.coefficients
-    # the drag balance along the path gives |dB| roughly: 1/2 rho V^2 S |X0| / |sin(gamma)|
-    d_b0 = math.copysign(0.5 * params.rho * speed ** 2 * params.S * abs(c["X0"])
-                         / abs(math.sin(path_angle)), path_angle)
+    x0 = _glide_inverse_eq12(params, path_angle, speed)
 
     def residual(x):
         d_b, dlp, u, v, theta = x
@@ -234,13 +234,50 @@ def glide_controls(params: VehicleParams, path_angle: float, speed: float, *,
         return np.array([r[0], r[1], r[5], math.hypot(u, v) - speed,
                          math.atan2(eta_dot, xi_dot) - path_angle])
 
-    x0 = np.array([d_b0, 0.0, speed, 0.0, path_angle])
     sol = least_squares(residual, x0, xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=4000)
     d_b, dlp, u, v, theta = (float(x) for x in sol.x)
     res = float(np.max(np.abs(residual(sol.x))))
     return {"dB": d_b, "dlp": dlp, "theta": theta, "u": u, "v": v, "alpha": math.atan2(-v, u),
             "residual": res,
             "feasible": _in_range(params, "dB", d_b) and _in_range(params, "dlp", dlp) and res < 1e-8}
+
+
+def _glide_inverse_eq12(params, path_angle, speed):
+    """(dB, dlp, u, v, theta) of a straight glide from eqs. (10)-(12) solved backwards.
+
+    The surge and heave lines give dB = -q_d X'0 / sin(theta) and alpha = (X'0 / Y'a)
+    cot(theta); with gamma = theta - alpha one equation in theta remains, solved by
+    bisection; eq. (12) solved for dlp then gives the pitch-mass shift. Exact for a
+    straight glide, where eq. (10) drops nothing. If no pitch gives the path angle (it
+    is shallower than the vehicle's best lift-to-drag ratio allows), a rough guess is
+    returned and the solver reports the point infeasible. Of two glides with the same
+    path angle, the one with the smaller angle of attack is returned.
+    """
+    from scipy.optimize import brentq
+
+    c = params.coefficients
+    q = 0.5 * params.rho * speed ** 2 * params.S
+    k = c["X0"] / c["Ya"]
+
+    def g(theta):
+        return theta - k / math.tan(theta) - path_angle
+
+    sign = math.copysign(1.0, path_angle)
+    grid = sign * np.linspace(1e-4, math.pi / 2 - 1e-4, 400)
+    values = [g(t) for t in grid]
+    roots = [brentq(g, a, b, xtol=1e-15)
+             for a, b, fa, fb in zip(grid[:-1], grid[1:], values[:-1], values[1:]) if fa * fb <= 0]
+    # two glides can share a path angle: the usual one at small alpha, and one near stall
+    theta = min(roots, key=lambda t: abs(k / math.tan(t))) if roots else path_angle
+    alpha = k / math.tan(theta)
+    d_b = -q * c["X0"] / math.sin(theta)
+    G = signed_weight(params)
+    m = params.mass
+    ya = c["Ya"]
+    m_x0, m_y = _cg_moments(params, 0.0)
+    dlp = (math.tan(theta) * G * ya * m_y - d_b * m * (ya * params.l_b - params.L * c["Na"])
+           - G * ya * m_x0) / (G * params.pitch_mass.m * ya)
+    return np.array([d_b, dlp, speed * math.cos(alpha), -speed * math.sin(alpha), theta])
 
 
 def level_thrust(params: VehicleParams, n: float, *, delta_b: float = 0.0,

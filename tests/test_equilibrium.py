@@ -1,0 +1,143 @@
+"""Equilibrium and maneuverability (paper section IV): analytic equations against the full model."""
+import math
+
+import numpy as np
+import pytest
+
+from petrel_mj import equilibrium as eq
+from petrel_mj import load
+from petrel_mj.experiments import EXPERIMENTS, eq11_speed, run_experiment, simulate
+from petrel_mj.maneuver import INDEX_NAMES, index_parts, indices, mode_table
+from petrel_mj.reference import ReferenceModel
+
+
+@pytest.fixture(scope="module")
+def params():
+    return load()
+
+
+@pytest.mark.parametrize("name", ["helix-roll", "helix-rudder", "thrust-800rpm"])
+def test_trim_matches_the_simulated_steady_state(params, name):
+    """The numerical trim against the MuJoCo model's steady state: within 0.5 %."""
+    exp = EXPERIMENTS[name]
+    state = eq.trim(params, exp.controls)
+    assert state.residual < 1e-10
+    _rows, sim, _paper = run_experiment(name)
+    trim = state.as_dict()
+    keys = ["u", "v", "speed", "alpha"] + (["w", "q", "diameter_m", "period_s", "rise_per_turn_m",
+                                             "beta"] if exp.helix else [])
+    for key in keys:
+        assert trim[key] == pytest.approx(sim[key], rel=5e-3), key
+    if not exp.helix:
+        assert math.isinf(state.diameter_m) and state.psi_dot == 0.0
+
+
+def test_straight_glide_trim_is_eq12_exactly(params):
+    """A straight glide has no rotation: eqs. (10) to (12) are then exact, not approximations."""
+    for d_b, dlp in ((-5.0, 0.05), (3.0, -0.1), (7.0, 0.0)):
+        state = eq.trim(params, {"dB": d_b, "dlp": dlp})
+        assert state.psi_dot == 0.0
+        assert state.theta == pytest.approx(eq.eq12_glide_pitch(params, d_b, dlp), abs=1e-9)
+        a = eq.eq11(params, {"dB": d_b, "dlp": dlp}, state.theta)
+        assert state.speed == pytest.approx(a["V"], rel=1e-9)
+        assert state.alpha == pytest.approx(a["alpha"], rel=1e-6)
+
+
+def test_eq12_sign_reading(params):
+    """G is the signed weight -m g: nose-forward mass and a negative dB dive nose down."""
+    assert eq.signed_weight(params) == pytest.approx(-params.mass * params.g)
+    assert eq.eq12_glide_pitch(params, -5.0, 0.1) < 0 < eq.eq12_glide_pitch(params, 5.0, -0.1)
+    # the Fig. 5/6 glide state, theta near 4 deg with dB = +7 N and the mass 0.1 m forward
+    assert math.degrees(eq.eq12_glide_pitch(params, 7.0, 0.1)) == pytest.approx(4.1, abs=0.05)
+
+
+def test_eq13_matches_thrust_trim_and_the_simulation(params):
+    n = 800 / 60
+    for dh in (0.05, 0.1, 0.2):
+        speed = eq11_speed(params, n)
+        theta13 = eq.eq13_thrust_pitch(params, dh, 0.0, speed)
+        state = eq.trim(params, {"n": n, "delta_h": dh})
+        assert state.theta == pytest.approx(theta13, rel=1e-6)
+        rows = simulate(params, {"n": n, "delta_h": dh}, 120.0, sample=1.0, u0=1.9)
+        assert rows[-1, 5] == pytest.approx(theta13, rel=2e-3)
+
+
+def test_eq11_gap_in_the_rudder_helix_is_the_dropped_coriolis_term(params):
+    state = eq.trim(params, EXPERIMENTS["helix-rudder"].controls)
+    gap = eq.eq11_gap(params, state)
+    assert gap["speed_gap_percent"] > 10  # eq. (11) is 16 % fast in the tight helix
+    assert gap["speed_eq11_plus_coriolis"] == pytest.approx(state.speed, rel=1e-9)
+    straight = eq.eq11_gap(params, eq.trim(params, EXPERIMENTS["thrust-800rpm"].controls))
+    assert abs(straight["speed_gap_percent"]) < 1e-6
+
+
+def test_inverse_glide_controls_round_trip(params):
+    for angle_deg, speed in ((-30.0, 0.3), (25.0, 0.25), (-40.0, 0.5)):
+        out = eq.glide_controls(params, math.radians(angle_deg), speed)
+        assert out["feasible"] and out["residual"] < 1e-9
+        state = eq.trim(params, {"dB": out["dB"], "dlp": out["dlp"]})
+        assert math.degrees(state.path_angle) == pytest.approx(angle_deg, abs=1e-6)
+        assert state.speed == pytest.approx(speed, rel=1e-6)
+        assert (out["dB"] < 0) == (angle_deg < 0)  # heavy to dive
+    with pytest.raises(ValueError, match="path angle"):
+        eq.glide_controls(params, 0.0, 0.3)
+    # no pitch gives a -15 deg glide with Y'a = 10, X'0 = -0.34 (the lift/drag limit):
+    # alpha = (X'0/Y'a) cot(theta) makes theta - alpha steeper than -15 deg for every theta < 0
+    shallow = eq.glide_controls(params, math.radians(-15.0), 0.4)
+    assert not shallow["feasible"]
+    # and too fast for the bladder: 1 m/s at -30 deg needs |dB| > 7 N
+    fast = eq.glide_controls(params, math.radians(-30.0), 1.0)
+    assert fast["residual"] < 1e-9 and abs(fast["dB"]) > 7 and not fast["feasible"]
+
+
+def test_level_thrust_round_trip_in_mujoco(params):
+    """Elevator and pitch mass for level flight of a 3 N heavy vehicle: MuJoCo then flies level."""
+    out = eq.level_thrust(params, 10.0, delta_b=-3.0)
+    assert out["feasible"]
+    assert eq.level_thrust(params, 10.0)["delta_h"] == pytest.approx(0.0, abs=1e-9)
+    controls = {"n": 10.0, "dB": -3.0, "delta_h": out["delta_h"], "dlp": out["dlp"]}
+    rows = simulate(params, controls, 200.0, sample=1.0, u0=out["u"])
+    climb = np.diff(rows[-50:, 2]).mean()
+    assert abs(climb) < 1e-4  # m/s: level
+    assert abs(rows[-1, 5]) < 1e-3  # pitch held at 0
+    # without the elevator and mass the heavy vehicle sinks
+    sinking = simulate(params, {"n": 10.0, "dB": -3.0}, 200.0, sample=1.0, u0=out["u"])
+    assert np.diff(sinking[-50:, 2]).mean() < -0.01
+
+
+def test_indices_known_answers(params):
+    """At rest, rolled by phi: f_p is the restoring moment over (J_x + lambda44); nothing else moves."""
+    phi = 0.1
+    ref = ReferenceModel(params)
+    f = indices(params, np.zeros(6), phi, 0.0, {})
+    weight = ref.m * params.g
+    h = -ref.r_g[1]
+    expected = -weight * h * math.sin(phi) / (ref.j_b[0, 0] + params.added["l44"])
+    assert f["f_p"] == pytest.approx(expected, rel=1e-9)
+    assert all(abs(f[k]) < 1e-12 for k in INDEX_NAMES if k != "f_p")
+    # propeller in surge: thrust / (m + lambda11) from rest
+    f = indices(params, np.zeros(6), 0.0, 0.0, {"n": 10.0})
+    c = params.coefficients
+    assert f["f_u"] == pytest.approx(c["Xn"] * params.rho * 100 * params.D ** 4
+                                     / (params.mass + params.added["l11"]), rel=1e-12)
+
+
+def test_indices_vanish_at_a_straight_steady_state(params):
+    """At a straight trim the forces balance: every index is zero (control and damping cancel)."""
+    for controls in ({"n": 800 / 60}, {"dB": -5.0, "dlp": 0.05}):
+        state = eq.trim(params, controls)
+        f = indices(params, state.nu, state.phi, state.theta, controls)
+        parts = index_parts(params, state.nu, state.phi, state.theta, controls)
+        assert abs(f["f_u"]) < 1e-9 and abs(f["f_v"]) < 1e-9 and abs(f["f_r"]) < 1e-9
+        if "n" in controls:
+            assert parts["f_u"][0] > 0 > parts["f_u"][1]  # thrust against drag
+
+
+def test_mode_table_fins_need_speed(params):
+    """Fin authority scales with V^2: tiny in glide mode; the internal masses do not care."""
+    table = {row["mode"]: row for row in mode_table(params)}
+    glide, thrust = table["glide"], table["thrust"]
+    ratio = (thrust["speed"] / glide["speed"]) ** 2
+    assert thrust["f_w"] / glide["f_w"] == pytest.approx(ratio, rel=0.05)
+    assert thrust["f_q"] / glide["f_q"] == pytest.approx(ratio, rel=0.05)
+    assert glide["f_p"] == pytest.approx(thrust["f_p"], rel=0.1)  # roll mass: weight, not speed
