@@ -168,17 +168,17 @@ def cmd_experiment(args) -> int:
         return 0
     print(f"{exp.name} ({exp.figure}), engine {args.engine}, controls "
           + ", ".join(f"{k}={v:g}" for k, v in exp.controls.items()))
-    print(f"{'metric':<18}{'paper':>12}{'simulated':>12}{'difference':>12}")
+    print(f"{'metric':<18}{'paper':>12}{'simulated':>12}{'difference':>22}")
     for k in keys:
         ref = paper.get(k)
         sim = metrics[k]
-        if ref is None:
+        if ref is None or not ref:
             diff = "-"
-        elif k == "alpha" and exp.name == "helix-rudder":
-            diff = f"{100 * (abs(sim) - abs(ref)) / abs(ref):+.1f} % (|a|)"
+        elif k in ("alpha", "beta"):  # the paper's angle signs are not consistent: magnitudes
+            diff = f"{100 * (abs(sim) - abs(ref)) / abs(ref):+.1f} % (magnitude)"
         else:
-            diff = f"{100 * (sim - ref) / abs(ref):+.1f} %" if ref else "-"
-        print(f"{k:<18}{_format(ref):>12}{_format(sim):>12}{diff:>12}")
+            diff = f"{100 * (sim - ref) / abs(ref):+.1f} %"
+        print(f"{k:<18}{_format(ref):>12}{_format(sim):>12}{diff:>22}")
     if exp.helix:
         print("period and rise are per full turn; the paper prints half turns: "
               f"{paper['period_s'] / 2:g} s and {paper['rise_per_turn_m'] / 2:g} m")
@@ -461,6 +461,10 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("petrel-mj: interrupted; no output was replaced", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # e.g. piped into head: stop quietly
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":

@@ -45,13 +45,15 @@ EXPERIMENTS: dict[str, Experiment] = {
         paper={"diameter_m": 44.3, "period_s": 2 * 370.0, "rise_per_turn_m": 2 * 43.2,
                "u": 0.197, "v": 0.102, "w": -0.005, "q": 0.0085, "alpha": -0.4793, "beta": -0.0213},
         note=("known open point (MODEL_NOTES 8): with the printed coefficients the roll-mass helix "
-              "turns much wider than the paper's 44.3 m while its velocities match")),
+              "turns much wider than the paper's 44.3 m while its velocities match; the paper's "
+              "beta sign disagrees with its own w under beta = asin(-w/V), so angles are "
+              "compared as magnitudes")),
     "helix-rudder": Experiment(
         name="helix-rudder", figure="Fig. 6", duration=1000.0, helix=True,
         controls={"dB": 7.0, "dlp": 0.1, "delta_r": 0.0, "n": 0.0, "delta_h": 0.0, "delta_v": 0.7},
         paper={"diameter_m": 12.5, "period_s": 2 * 136.0, "rise_per_turn_m": 2 * 16.8,
                "u": 0.15, "v": 0.11, "w": 0.04, "q": 0.023, "alpha": 0.648, "beta": -0.2127},
-        note="the paper prints alpha = 0.648 as a magnitude; compare |alpha|"),
+        note="the paper prints alpha = 0.648 as a magnitude; angles are compared as magnitudes"),
     "thrust-800rpm": Experiment(
         name="thrust-800rpm", figure="eq. (11)", duration=300.0, helix=False,
         controls={"dB": 0.0, "dlp": 0.0, "delta_r": 0.0, "n": 800.0 / 60.0, "delta_h": 0.0,

@@ -69,6 +69,15 @@ def _hull_geoms(model, hull_body):
     return [g for g in range(model.ngeom) if model.geom_bodyid[g] == hull_body]
 
 
+def _vehicle_geoms(model, hull_body):
+    """Geoms of the hull body and the bodies below it (masses, fins, propeller)."""
+    inside = {hull_body}
+    for b in range(model.nbody):
+        if model.body_parentid[b] in inside:
+            inside.add(b)
+    return [g for g in range(model.ngeom) if model.geom_bodyid[g] in inside]
+
+
 @pytest.fixture(scope="module")
 def start_sim():
     sim = petrel_mj.Simulation()
@@ -144,6 +153,63 @@ def test_backend_message_names_egl(start_sim, renderer):
     assert "MUJOCO_GL=egl" in msg
     assert "after" not in msg, f"EGL should start without a fallback here: {msg}"
     assert "MUJOCO_GL=egl|osmesa|glfw" in msg  # says how to choose another
+
+
+def test_decorations_are_drawn():
+    """Marine snow, the fading trail and the darker water deeper down all change the frame."""
+    sim = petrel_mj.Simulation()
+    sim.reset(RUDDER_HELIX)
+    with Renderer(sim.model, W, H) as full, Renderer(sim.model, W, H, snow=0) as no_snow, \
+            Renderer(sim.model, W, H, trail=0) as no_trail:
+        a, b = full.render(sim.data), no_snow.render(sim.data)
+        assert full.scene.ngeom > no_snow.scene.ngeom + 100  # snow particles in the scene
+        assert (np.abs(a.astype(int) - b).max(axis=-1) > 16).sum() >= 10, "no snow visible"
+        for _ in range(40):  # 80 s of helix, one frame every 2 s builds the trail
+            sim.step(100)
+            a, c = full.render(sim.data), no_trail.render(sim.data)
+        assert len(full._trail) > 10
+        assert (np.abs(a.astype(int) - c).max(axis=-1) > 16).sum() >= 10, "no trail visible"
+
+
+def test_fog_tinted_by_depth_during_render_only(monkeypatch):
+    sim = petrel_mj.Simulation()
+    seen = []
+    real = mujoco.mjr_render
+
+    def spy(rect, scene, context):
+        seen.append((np.array(sim.model.vis.rgba.fog), np.array(sim.model.vis.rgba.haze)))
+        return real(rect, scene, context)
+
+    fog0, haze0 = np.array(sim.model.vis.rgba.fog), np.array(sim.model.vis.rgba.haze)
+    monkeypatch.setattr(mujoco, "mjr_render", spy)
+    with Renderer(sim.model, W, H) as r:
+        for depth in (0.0, 25.0):
+            sim.reset(position=(0.0, -depth, 0.0))  # eta is up
+            r.render(sim.data)
+            np.testing.assert_array_equal(sim.model.vis.rgba.fog, fog0)  # restored
+            np.testing.assert_array_equal(sim.model.vis.rgba.haze, haze0)
+    (fog_top, haze_top), (fog_deep, haze_deep) = seen
+    np.testing.assert_allclose(fog_top, fog0)
+    assert np.all(fog_deep[:3] < 0.8 * fog0[:3]) and np.all(haze_deep[:3] < 0.8 * haze0[:3])
+    assert fog_deep[3] == fog0[3]
+
+
+def _water_colour(depth):
+    """Mean colour of the top rows of the chase frame (open water above the horizon)."""
+    sim = petrel_mj.Simulation()
+    sim.reset(position=(0.0, -depth, 0.0))
+    with Renderer(sim.model, W, H, snow=0) as r:
+        return r.render(sim.data)[:5].reshape(-1, 3).mean(axis=0)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "package bug: 'darker water deeper down' does not show. Renderer tints only "
+    "vis.rgba.fog/haze, which MuJoCo applies to geoms (beyond fogstart = 8 m) and the "
+    "horizon haze, not to the skybox that fills the open water: the water is RGB "
+    "(10, 56, 82) at 0, 25, 60 and 100 m alike"))
+def test_open_water_darker_deeper_down():
+    surface, deep = _water_colour(0.0), _water_colour(25.0)
+    assert deep.mean() < surface.mean() - 5, (surface, deep)
 
 
 # ---------------------------------------------------------------------------------------
@@ -316,15 +382,17 @@ def _check_in_frame(sim, renderer, seg, camera="chase"):
     assert hull[max(0, r - 2):r + 3, max(0, c - 2):c + 3].any(), where
     ys, xs = np.nonzero(hull)
     assert xs.min() - 1 <= col <= xs.max() + 1 and ys.min() - 1 <= row <= ys.max() + 1, where
-    # points 1 m fore and aft on the hull axis (off the image centre: tests both axes of
-    # project, its signs and its focal length) land on the hull too
-    for x in (-1.0, 1.0):
+    # points 1.25 m fore and aft on the hull axis (off the image centre: tests both axes of
+    # project, its signs and its focal length) land on the vehicle too
+    vehicle = np.isin(ids[..., 0], _vehicle_geoms(sim.model, hb)) & \
+        (ids[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM))
+    for x in (-1.25, 1.25):
         point = sim.data.xpos[hb] + sim.data.xmat[hb].reshape(3, 3) @ [x, 0.0, 0.0]
         pc, pr, pd = renderer.project(sim.data, point, camera)
         pc, pr = int(round(pc)), int(round(pr))
         assert pd > 0 and 0 <= pc < renderer.width and 0 <= pr < renderer.height, (where, x)
-        assert hull[max(0, pr - 1):pr + 2, max(0, pc - 1):pc + 2].any(), \
-            f"{where}: hull axis point x = {x:+g} m projects to ({pc}, {pr}), off the hull"
+        assert vehicle[max(0, pr - 1):pr + 2, max(0, pc - 1):pc + 2].any(), \
+            f"{where}: hull axis point x = {x:+g} m projects to ({pc}, {pr}), off the vehicle"
     # the decorated frame shows the hull there too
     yellow = _yellow(renderer.render(sim.data, camera))
     assert yellow[max(0, r - 6):r + 7, max(0, c - 6):c + 7].any(), f"{where}: no yellow hull"
