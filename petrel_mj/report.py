@@ -36,7 +36,7 @@ OPEN_POINTS = [
 
 
 def _pct(sim, ref):
-    if ref is None or not isinstance(ref, (int, float)) or ref == 0:
+    if ref is None or not isinstance(ref, (int, float)) or abs(ref) < 1e-12:
         return "-"
     return f"{100.0 * (sim - ref) / abs(ref):+.1f} %"
 
@@ -54,6 +54,7 @@ def collect(scale: float = 1.0, progress=None) -> list[dict]:
     from petrel_mj.experiments import EXPERIMENTS, run_experiment
 
     sections = []
+    steady = {}
     for name in ("helix-roll", "helix-rudder", "thrust-800rpm"):
         exp = EXPERIMENTS[name]
         duration = max(100.0, exp.duration * scale)
@@ -72,9 +73,68 @@ def collect(scale: float = 1.0, progress=None) -> list[dict]:
             rows.append((k, _fmt(ref), _fmt(sim), diff, _fmt(m_ref[k])))
         sections.append({"name": name, "figure": exp.figure, "controls": exp.controls,
                          "rows": rows, "note": exp.note, "reference": True})
+        steady[name] = m
         if progress:
             progress(1)
+    if scale >= 1.0:  # the steady state needs the full runs
+        sections += equilibrium_sections(steady)
     return sections
+
+
+def equilibrium_sections(sim_metrics: dict) -> list[dict]:
+    """Section IV: numerical trim against the simulated steady state, eq. (11) against both,
+    and the maneuverability indices of glide and thrust mode."""
+    from petrel_mj import equilibrium as eq
+    from petrel_mj.experiments import EXPERIMENTS
+    from petrel_mj.maneuver import DOF, INDEX_NAMES, mode_table
+    from petrel_mj.params import load
+
+    params = load()
+    rows = []
+    notes = []
+    for name, sim in sim_metrics.items():
+        exp = EXPERIMENTS[name]
+        state = eq.trim(params, exp.controls)
+        d = state.as_dict()
+        keys = ["speed", "alpha"] + (["diameter_m", "period_s"] if exp.helix else [])
+        for k in keys:
+            rows.append((f"{name}: {k}", _fmt(d[k]), _fmt(sim[k]), _pct(d[k], sim[k])))
+        gap = eq.eq11_gap(params, state)
+        rows.append((f"{name}: eq. (11) speed", _fmt(gap["speed_eq11"]), _fmt(d["speed"]),
+                     f"{gap['speed_gap_percent']:+.2f} %"))
+        if abs(d["alpha"]) > 1e-9:
+            rows.append((f"{name}: eq. (11) alpha", _fmt(gap["alpha_eq11"]), _fmt(d["alpha"]),
+                         f"{gap['alpha_gap_percent']:+.2f} %"))
+        if abs(gap["speed_gap_percent"]) > 0.01:
+            notes.append(
+                f"{name}: eq. (11) gives {gap['speed_eq11']:.4g} m/s against the model's "
+                f"{d['speed']:.4g} m/s ({gap['speed_gap_percent']:+.1f} %). The cause is the "
+                f"surge line's Coriolis and centripetal terms of eq. (8) that eq. (10) drops "
+                f"(m(wq - vr) - m x_G (q^2 + r^2) + ...: {gap['surge_coriolis_N']:+.3g} N against "
+                f"a drive of {gap['surge_drive_N']:.3g} N); with that term put back eq. (11) "
+                f"gives {gap['speed_eq11_plus_coriolis']:.4g} m/s. Its alpha follows from the "
+                f"speed (alpha ~ 1/V^2): at the model's speed eq. (11) gives "
+                f"{gap['alpha_eq11_at_model_speed']:.4g} rad against {d['alpha']:.4g} rad, the "
+                f"rest being the heave line's dropped Coriolis term ({gap['heave_coriolis_N']:+.3g} N), "
+                f"the roll factor of the buoyancy ({gap['heave_buoyancy_roll_N']:+.3g} N) and "
+                f"Y'r r' ({gap['heave_rate_term_N']:+.3g} N) against a lift of {gap['heave_lift_N']:.3g} N")
+        else:
+            notes.append(f"{name}: eq. (11) and the model agree "
+                         f"({gap['speed_gap_percent']:+.1e} %): a straight run drops nothing")
+    table = mode_table(params)
+    mrows = [(f"{k} ({DOF[k]})",) + tuple(f"{row[k]:.3g}" for row in table)
+             + (f"{table[1][k] / table[0][k]:.3g}",) for k in INDEX_NAMES]
+    return [{"name": "equilibrium", "figure": "Section IV.A", "rows": rows,
+             "header": ("quantity", "numerical trim or eq. (11)", "MuJoCo steady state",
+                        "difference"),
+             "note": "; ".join(notes)},
+            {"name": "maneuverability, control authority", "figure": "Section IV.B", "rows": mrows,
+             "header": ("index (m/s^2 or rad/s^2)",) + tuple(
+                 f"{row['mode']} ({row['speed']:.2f} m/s)" for row in table) + (
+                 f"{table[1]['mode']} / {table[0]['mode']}",),
+             "note": "change of each index of eqs. (14)-(19) when its actuators go to full range; "
+                     "fins act through 1/2 rho V^2 and fade at glide speed, the internal masses "
+                     "and the bladder do not"}]
 
 
 def task_sections(figure_numbers: dict) -> list[dict]:
@@ -128,7 +188,7 @@ def _blocks(sections, figures, videos, scale):
         blocks.append(("h2", f"{s['figure']}: {s['name']}"))
         if s.get("controls"):
             blocks.append(("p", "controls: " + ", ".join(f"{k} = {v:g}" for k, v in s["controls"].items())))
-        blocks.append(("table", header, s["rows"]))
+        blocks.append(("table", s.get("header", header), s["rows"]))
         if s.get("note"):
             blocks.append(("p", f"Note: {s['note']}."))
     if figures:

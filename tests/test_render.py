@@ -164,9 +164,10 @@ def test_decorations_are_drawn():
         a, b = full.render(sim.data), no_snow.render(sim.data)
         assert full.scene.ngeom > no_snow.scene.ngeom + 100  # snow particles in the scene
         assert (np.abs(a.astype(int) - b).max(axis=-1) > 16).sum() >= 10, "no snow visible"
-        for _ in range(40):  # 80 s of helix, one frame every 2 s builds the trail
-            sim.step(100)
-            a, c = full.render(sim.data), no_trail.render(sim.data)
+        for _ in range(20):  # 80 s of helix, one frame every 4 s builds the trail
+            sim.step(200)
+            a = full.render(sim.data)
+        c = no_trail.render(sim.data)
         assert len(full._trail) > 10
         assert (np.abs(a.astype(int) - c).max(axis=-1) > 16).sum() >= 10, "no trail visible"
 
