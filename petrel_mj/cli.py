@@ -367,6 +367,21 @@ def cmd_maneuverability(args) -> int:
     return 0
 
 
+def cmd_view(args) -> int:
+    """The interactive MuJoCo viewer with the hydrodynamics hook; needs a display."""
+    from petrel_mj.sim import Simulation
+
+    if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY") and sys.platform.startswith("linux"):
+        raise CliError("the interactive viewer needs a display (DISPLAY is not set); "
+                       "use 'petrel-mj video' for offscreen rendering")
+    import mujoco.viewer
+
+    sim = Simulation(_load_vehicle(args.vehicle))
+    sim.reset(parse_controls(args.controls))
+    mujoco.viewer.launch(sim.model, sim.data)  # the viewer's control panel drives data.ctrl
+    return 0
+
+
 class _Parser(argparse.ArgumentParser):
     """Usage errors as one line, like every other error of the CLI."""
 
@@ -424,6 +439,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("maneuverability", help="eqs. (14)-(19): glide against thrust mode")
     p.add_argument("--vehicle", default=None)
     p.set_defaults(func=cmd_maneuverability)
+
+    p = sub.add_parser("view", help="interactive MuJoCo viewer with the hydrodynamics (needs a display)")
+    p.add_argument("--controls", default="", help="initial controls, e.g. dB=7,dlp=0.1")
+    p.add_argument("--vehicle", default=None)
+    p.set_defaults(func=cmd_view)
 
     p = sub.add_parser("video", help="offscreen MP4 of an experiment or a task (baseline controller)")
     p.add_argument("name", help="experiment (helix-roll, helix-rudder, thrust-800rpm) or task name")
