@@ -44,6 +44,31 @@ def check_data(model: mujoco.MjModel, data: mujoco.MjData, before: np.ndarray, t
         raise SimulationDiverged(f"{what} diverged after t = {t_start:.4f} s: non-finite state")
 
 
+def place_vehicle(model: mujoco.MjModel, data: mujoco.MjData, index: ModelIndex,
+                  controls: Mapping[str, float], *, position=(0.0, 0.0, 0.0),
+                  angles=(0.0, 0.0, 0.0), nu=(0.001, 0.0, 0.0, 0.0, 0.0, 0.0)) -> None:
+    """Write a paper-frame pose and velocity into ``data``, with the internal masses and fins
+    at their commands (so no servo transient) and the propeller spinning at n.
+
+    ``controls`` must hold all six Table I names; ``data.ctrl`` is set to them.
+    """
+    q = data.qpos
+    for control, joint in _JOINT_OF_CONTROL.items():
+        q[index.joint_qpos[joint]] = controls[control]
+    for control, joints in _FINS_OF_CONTROL.items():
+        for joint in joints:
+            q[index.joint_qpos[joint]] = controls[control]
+    for name in CONTROL_NAMES:
+        data.ctrl[index.actuator[name]] = controls[name]
+    pos, quat = frames.paper_pose_to_mujoco(position, angles)
+    qa, da = index.hull_qpos, index.hull_dof
+    q[qa:qa + 3] = pos
+    q[qa + 3:qa + 7] = quat
+    data.qvel[:] = 0.0
+    data.qvel[da:da + 6] = frames.paper_velocity_to_mujoco_free(quat, np.asarray(nu, float))
+    data.qvel[index.joint_dof["propeller"]] = 2 * math.pi * controls["n"]
+
+
 class Simulation:
     """One PETREL vehicle in MuJoCo with the hydrodynamics hook.
 
@@ -91,18 +116,8 @@ class Simulation:
         mujoco.mj_resetData(m, d)
         self.controls = {name: 0.0 for name in CONTROL_NAMES}
         self.set_controls(controls or {})
-        for control, joint in _JOINT_OF_CONTROL.items():
-            d.qpos[self.index.joint_qpos[joint]] = self.controls[control]
-        for control, joints in _FINS_OF_CONTROL.items():
-            for joint in joints:
-                d.qpos[self.index.joint_qpos[joint]] = self.controls[control]
-        pos, quat = frames.paper_pose_to_mujoco(position, angles)
-        qa, da = self.index.hull_qpos, self.index.hull_dof
-        d.qpos[qa:qa + 3] = pos
-        d.qpos[qa + 3:qa + 7] = quat
-        nu = np.array([u0, 0, 0, 0, 0, 0], float) if nu is None else np.asarray(nu, float)
-        d.qvel[da:da + 6] = frames.paper_velocity_to_mujoco_free(quat, nu)
-        d.qvel[self.index.joint_dof["propeller"]] = 2 * math.pi * self.controls["n"]
+        nu = (u0, 0.0, 0.0, 0.0, 0.0, 0.0) if nu is None else nu
+        place_vehicle(m, d, self.index, self.controls, position=position, angles=angles, nu=nu)
         mujoco.mj_forward(m, d)
 
     def step(self, nstep: int = 1) -> None:

@@ -13,8 +13,6 @@ import tempfile
 from pathlib import Path
 from typing import Callable, Iterator
 
-import mujoco
-import numpy as np
 
 from petrel_mj.errors import PetrelError
 

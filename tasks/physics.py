@@ -15,6 +15,7 @@ from dm_control.rl import control
 from hydro.forces import flow_angles
 from petrel_mj import frames, hook
 from petrel_mj.errors import SimulationDiverged
+from petrel_mj.sim import place_vehicle
 from petrel_mj.model import FIN_JOINTS, ModelIndex, build_model
 from petrel_mj.params import CONTROL_NAMES, VehicleParams
 
@@ -137,19 +138,7 @@ class Physics(mujoco.Physics):
     def reset_pose(self, controls: dict, *, position=(0.0, 0.0, 0.0), angles=(0.0, 0.0, 0.0),
                    nu=(0.001, 0, 0, 0, 0, 0)) -> None:
         """Place the vehicle (paper frames) with internal masses and fins at ``controls``."""
-        d = self.data
-        j = self.index.joint_qpos
         full = {name: 0.0 for name in CONTROL_NAMES}
         full.update(controls)
-        self.set_controls(full)
-        d.qpos[j["pitch_shift"]] = full["dlp"]
-        d.qpos[j["roll"]] = full["delta_r"]
-        for name in FIN_JOINTS:
-            d.qpos[j[name]] = full["delta_h" if name.startswith("elevator") else "delta_v"]
-        pos, quat = frames.paper_pose_to_mujoco(position, angles)
-        qa, da = self.index.hull_qpos, self.index.hull_dof
-        d.qpos[qa:qa + 3] = pos
-        d.qpos[qa + 3:qa + 7] = quat
-        d.qvel[:] = 0.0
-        d.qvel[da:da + 6] = frames.paper_velocity_to_mujoco_free(quat, np.asarray(nu, float))
-        d.qvel[self.index.joint_dof["propeller"]] = 2 * math.pi * full["n"]
+        place_vehicle(self.model.ptr, self.data.ptr, self.index, full, position=position,
+                      angles=angles, nu=nu)

@@ -1,0 +1,549 @@
+"""Scenarios, the metric catalogue, the power model, and the evaluation of one design.
+
+A scenario is one way of putting a vehicle to work; a metric is a number read from a
+scenario's outcome. Every scenario kind has a fixed set of settings (checked when the
+study file is loaded) and a fixed set of metrics (:data:`METRICS` says which kind gives
+which). Angles are reported in degrees, everything else in SI units unless stated.
+
+Scenario kinds (the key of the scenario's mapping):
+
+``trim: {controls: {...}}``
+    The steady state of the full model for constant controls
+    (:func:`petrel_mj.equilibrium.trim`): a straight glide, a helix or a thrust run.
+``glide: {pitch_deg: P, dB: B}`` or ``glide: {path_angle_deg: G, speed: V}``
+    The straight glide of the full model with pitch P (deg) at bladder setting B (N),
+    solving for the pitch-mass shift dlp; or the glide at path angle G (deg) and speed
+    V (m/s), solving for (dB, dlp) (:func:`petrel_mj.equilibrium.glide_controls`).
+    Negative angles dive. The energy model's climb leg is solved the same way with the
+    signs of P and B (or G) flipped.
+``eq12: {pitch_deg: P, dB: B}``
+    Eq. (12) as printed, solved for the pitch-mass shift that gives pitch P at bladder
+    setting B (analytic, no dynamics).
+``simulate: {controls, duration, sample: 0.2, u0: 0.01, engine: mujoco, settle_band: 0.02}``
+    A constant-control run from rest (surge u0), :func:`petrel_mj.experiments.simulate`;
+    the pitch response gives overshoot and settling time, the last 30 % of the run the
+    steady figures.
+``experiment: NAME`` (with ``duration``, ``engine``, ``settle_band``)
+    A paper experiment of :data:`petrel_mj.experiments.EXPERIMENTS` (shortened with
+    ``duration``), read like ``simulate``.
+``task: NAME`` (with ``seconds``, ``seed``, ``options``)
+    An episode of a task of :mod:`tasks` with its baseline controller; ``options`` are the
+    task's keyword arguments; the seed defaults to one derived from the study seed and
+    the design id.
+
+Metric definitions (see :data:`METRICS` for units):
+
+- turning_diameter = 2 V_h / |psi_dot| (inf on a straight path, |psi_dot| < 1e-9 rad/s);
+  turn_period = 2 pi / |psi_dot|; rise_per_turn = climb rate * turn_period.
+- glide_speed = speed through the water; glide_ratio = V_h / |climb rate|.
+- pitch_overshoot = 100 (|peak| - |final|) / |final| (>= 0), final = mean pitch of the
+  last 10 % of the run, peak = the largest pitch on the side of the final value;
+  settling_time = time after which the pitch stays within settle_band |final| of the
+  final value (inf if it has not settled at the end); rise_time = 10 % to 90 % of final.
+- pitch_per_elevator = pitch_reached / delta_h (deg per deg).
+- pitch_mass_travel = |dlp| from the neutral position (m); bladder_volume = |dB| / (rho g)
+  in cm^3; feasible = 1 when the solved controls lie inside Table I, else 0.
+- steering_effort = max(|delta_r| / delta_r_max, |delta_v| / delta_v_max): the steering
+  deflection as a fraction of its Table I range.
+- f_u .. f_r: eqs. (14)-(19) at the scenario's (final) state and controls,
+  :func:`petrel_mj.maneuver.indices` (at an exact steady state the balanced degrees of
+  freedom give about 0); authority_f_u .. authority_f_r: the change of each index's
+  control part with its actuators at full range, :func:`petrel_mj.maneuver.authority`.
+- energy_per_km (Wh/km), from the study's ``power`` model:
+  thrust mode (n != 0): (P_hotel + T V / eta_prop) / V_h with T = X'n rho n|n| D^4;
+  glide mode (n = 0): a saw-tooth between the surface and depth z with a dive leg and a
+  climb leg; per cycle E = |dB_climb - dB_dive| z / eta_pump (the pump moves the volume
+  dV = |dB_climb - dB_dive| / (rho g) against rho g z at the bottom; venting at the
+  surface is free) + P_hotel (t_dive + t_climb) + e_pitch * pitch-mass travel per cycle,
+  over the horizontal distance of the cycle. A ``trim`` or simulated glide is taken as
+  one leg and mirrored (dB -> -dB) for the other.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+from typing import Any, Mapping
+
+import numpy as np
+
+KINDS = ("trim", "glide", "eq12", "simulate", "experiment", "task")
+ENGINES = ("mujoco", "reference")
+
+# Settings of each kind: name -> (type, required, default). Types are checked by spec.py:
+# controls (mapping of Table I controls), number, positive, fraction, int, engine, mapping.
+SETTINGS: dict[str, dict[str, tuple[str, bool, Any]]] = {
+    "trim": {"controls": ("controls", True, None)},
+    "glide": {"pitch_deg": ("angle", False, None), "dB": ("number", False, None),
+              "path_angle_deg": ("angle", False, None), "speed": ("positive", False, None)},
+    "eq12": {"pitch_deg": ("angle", True, None), "dB": ("number", True, None)},
+    "simulate": {"controls": ("controls", True, None), "duration": ("positive", True, None),
+                 "sample": ("positive", False, 0.2), "u0": ("number", False, 0.01),
+                 "engine": ("engine", False, "mujoco"), "timestep": ("positive", False, None),
+                 "settle_band": ("fraction", False, 0.02)},
+    "experiment": {"duration": ("positive", False, None), "engine": ("engine", False, "mujoco"),
+                   "settle_band": ("fraction", False, 0.02)},
+    "task": {"seconds": ("positive", False, None), "seed": ("int", False, None),
+             "options": ("mapping", False, None)},
+}
+
+POWER = {  # name -> (unit, rule, required, default)
+    "hotel_W": ("W", "nonnegative", True, None),
+    "propeller_efficiency": ("-", "fraction", True, None),
+    "pump_efficiency": ("-", "fraction", True, None),
+    "depth_m": ("m", "positive", True, None),
+    "pitch_energy_J_per_m": ("J/m", "nonnegative", False, 0.0),
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class MetricInfo:
+    unit: str
+    description: str
+    kinds: frozenset
+
+
+_STEADY = frozenset({"trim", "glide", "simulate", "experiment"})
+_RUN = frozenset({"simulate", "experiment"})
+_SOLVED = frozenset({"glide", "eq12"})
+
+METRICS: dict[str, MetricInfo] = {
+    "turning_diameter": MetricInfo("m", "2 V_h / |psi_dot| of the steady helix", _STEADY | {"task"}),
+    "turn_period": MetricInfo("s", "time for one full turn", _STEADY | {"task"}),
+    "rise_per_turn": MetricInfo("m", "height change per full turn", _STEADY | {"task"}),
+    "glide_speed": MetricInfo("m/s", "speed through the water", _STEADY | {"task"}),
+    "horizontal_speed": MetricInfo("m/s", "horizontal speed V_h", _STEADY),
+    "climb_rate": MetricInfo("m/s", "vertical speed, positive up", _STEADY),
+    "glide_ratio": MetricInfo("-", "horizontal distance per height change", _STEADY),
+    "path_angle": MetricInfo("deg", "path angle to the horizontal, positive climbing", _STEADY),
+    "pitch": MetricInfo("deg", "steady pitch angle theta", _STEADY | {"eq12", "task"}),
+    "roll": MetricInfo("deg", "steady roll angle phi", _STEADY),
+    "alpha": MetricInfo("deg", "attack angle", _STEADY),
+    "beta": MetricInfo("deg", "sideslip angle", _STEADY),
+    "energy_per_km": MetricInfo("Wh/km", "energy per horizontal km, the study's power model", _STEADY),
+    "steering_effort": MetricInfo("-", "max(|delta_r|/max, |delta_v|/max)", _STEADY),
+    "pitch_mass_travel": MetricInfo("m", "|dlp|, pitch-mass shift from neutral", _STEADY | _SOLVED),
+    "bladder_volume": MetricInfo("cm^3", "|dB| / (rho g)", _STEADY | _SOLVED),
+    "bladder_dB": MetricInfo("N", "bladder net buoyancy dB (signed)", _STEADY | _SOLVED),
+    "pitch_mass_shift": MetricInfo("m", "dlp (signed, positive toward the nose)", _STEADY | _SOLVED),
+    "feasible": MetricInfo("-", "1 if the solved controls lie inside Table I, else 0", _SOLVED),
+    "pitch_overshoot": MetricInfo("%", "pitch overshoot above the final pitch", _RUN | {"task"}),
+    "settling_time": MetricInfo("s", "time to stay within settle_band of the final pitch", _RUN | {"task"}),
+    "rise_time": MetricInfo("s", "pitch from 10 % to 90 % of its final value", _RUN),
+    "pitch_reached": MetricInfo("deg", "final pitch (mean of the last 10 %)", _RUN | {"task"}),
+    "pitch_peak": MetricInfo("deg", "largest pitch on the side of the final value", _RUN | {"task"}),
+    "pitch_per_elevator": MetricInfo("deg/deg", "pitch_reached / delta_h", frozenset({"simulate"})),
+    "score": MetricInfo("-", "mean reward of the episode", frozenset({"task"})),
+    "time_to_bottom": MetricInfo("s", "profile task: time to the bottom", frozenset({"task"})),
+    "vertical_speed": MetricInfo("m/s", "profile task: median vertical speed", frozenset({"task"})),
+    "max_depth": MetricInfo("m", "profile task: deepest point", frozenset({"task"})),
+    "depth_error": MetricInfo("m", "depth_hold task: max error after settling", frozenset({"task"})),
+    "mean_depth": MetricInfo("m", "depth_hold task: mean depth after settling", frozenset({"task"})),
+    "distance_to_b": MetricInfo("m", "waypoint task: distance to B at the end", frozenset({"task"})),
+    "mission_time": MetricInfo("s", "waypoint task: time of the episode", frozenset({"task"})),
+    "path_length": MetricInfo("m", "waypoint task: horizontal path length", frozenset({"task"})),
+    "legs_done": MetricInfo("-", "mode_switch task: legs reached", frozenset({"task"})),
+}
+for _i in ("f_u", "f_v", "f_w", "f_p", "f_q", "f_r"):
+    _u = "m/s^2" if _i in ("f_u", "f_v", "f_w") else "rad/s^2"
+    METRICS[_i] = MetricInfo(_u, f"maneuverability index {_i}, eqs. (14)-(19)", _STEADY)
+    METRICS[f"authority_{_i}"] = MetricInfo(_u, f"control authority of {_i} at full range", _STEADY)
+
+# task name -> metric -> (controller metric key, factor); "settling_time" is read from the log
+_DEG = 180.0 / math.pi
+_HELIX = {"turning_diameter": ("turning_diameter_m", 1.0), "rise_per_turn": ("rise_per_turn_m", 1.0),
+          "turn_period": ("period_s", 1.0)}
+TASK_METRICS: dict[str, dict[str, tuple[str, float]]] = {
+    "pitch_step": {"pitch_overshoot": ("overshoot_percent", 1.0), "pitch_reached": ("final_pitch", _DEG),
+                   "pitch_peak": ("peak_pitch", _DEG), "settling_time": ("<log>", 1.0)},
+    "helix_roll": _HELIX,
+    "helix_rudder": _HELIX,
+    "turning_circle": {"turning_diameter": ("turning_diameter_m", 1.0)},
+    "profile": {"time_to_bottom": ("time_to_bottom_s", 1.0), "vertical_speed": ("vertical_speed_m_s", 1.0),
+                "pitch": ("pitch_deg", 1.0), "max_depth": ("max_depth_m", 1.0)},
+    "depth_hold": {"depth_error": ("max_depth_error_after_settling_m", 1.0),
+                   "mean_depth": ("mean_depth_m", 1.0), "glide_speed": ("speed_m_s", 1.0)},
+    "waypoint": {"distance_to_b": ("distance_to_b_m", 1.0), "mission_time": ("time_s", 1.0),
+                 "path_length": ("path_length_m", 1.0)},
+    "mode_switch": {"legs_done": ("legs_done", 1.0)},
+}
+
+
+def metric_available(metric: str, kind: str, task: str | None = None) -> bool:
+    """Whether scenario ``kind`` (and ``task`` for task scenarios) gives ``metric``."""
+    info = METRICS.get(metric)
+    if info is None or kind not in info.kinds:
+        return False
+    if kind == "task":
+        return metric == "score" or metric in TASK_METRICS.get(task, {})
+    return True
+
+
+def available_metrics(kind: str, task: str | None = None) -> list[str]:
+    return [m for m in METRICS if metric_available(m, kind, task)]
+
+
+# ------------------------------------------------------------------------------ physics
+class ScenarioFailed(RuntimeError):
+    """A scenario could not be evaluated for a design (no steady state, diverged, ...)."""
+
+
+STRAIGHT_RATE = 1e-9  # rad/s: a turn rate below this is a straight path
+
+
+@dataclasses.dataclass
+class Steady:
+    """Steady-state figures of a scenario (paper frames, SI, rad)."""
+
+    controls: dict
+    nu: np.ndarray
+    phi: float
+    theta: float
+    speed: float
+    horizontal_speed: float
+    climb_rate: float
+    psi_dot: float
+    alpha: float
+    beta: float
+
+
+def _steady_from_trim(state) -> Steady:
+    return Steady(dict(state.controls), np.asarray(state.nu, float), float(state.phi),
+                  float(state.theta), state.speed, state.horizontal_speed, state.climb_rate,
+                  float(state.psi_dot), state.alpha, state.beta)
+
+
+def _steady_from_rows(rows: np.ndarray, controls: Mapping[str, float], window: float = 0.3) -> Steady:
+    from hydro.forces import flow_angles
+
+    k0 = int((1.0 - window) * len(rows))
+    tail = rows[k0:]
+    if len(tail) < 3:
+        raise ScenarioFailed("run too short for steady figures (fewer than 3 samples in its last 30 %)")
+    mean = tail.mean(axis=0)
+    tt = tail[:, 0]
+    psi_rate = float(np.polyfit(tt, np.unwrap(tail[:, 6]), 1)[0])
+    climb = float(np.polyfit(tt, tail[:, 2], 1)[0])
+    v_h = float(np.sum(np.hypot(np.diff(tail[:, 1]), np.diff(tail[:, 3]))) / (tt[-1] - tt[0]))
+    speed, alpha, beta = flow_angles(*mean[7:10])
+    return Steady(dict(controls), mean[7:13].copy(), float(mean[4]), float(mean[5]), float(speed),
+                  v_h, climb, psi_rate, float(alpha), float(beta))
+
+
+def _state_for_indices(st: Steady):
+    from petrel_mj.equilibrium import Trim
+
+    return Trim(dict(st.controls), np.asarray(st.nu, float), st.phi, st.theta, 0.0)
+
+
+def glide_energy_wh_per_km(power: Mapping[str, float], legs, pitch_travel: float = 0.0) -> float:
+    """Saw-tooth energy per horizontal km: ``legs`` = [(dB N, V_h m/s, climb m/s), dive, climb]."""
+    z = power["depth_m"]
+    dbs = [leg[0] for leg in legs]
+    times, dist = 0.0, 0.0
+    for _db, v_h, climb in legs:
+        if not abs(climb) > 0:
+            return math.inf
+        t = z / abs(climb)
+        times += t
+        dist += v_h * t
+    if not dist > 0:
+        return math.inf
+    energy = (abs(max(dbs) - min(dbs)) * z / power["pump_efficiency"] + power["hotel_W"] * times
+              + power.get("pitch_energy_J_per_m", 0.0) * pitch_travel)
+    return energy / dist * 1000.0 / 3600.0
+
+
+def thrust_energy_wh_per_km(power, params, n: float, speed: float, v_h: float) -> float:
+    c = params.coefficients
+    thrust = c["Xn"] * params.rho * n * abs(n) * params.D ** 4
+    p_total = power["hotel_W"] + abs(thrust * speed) / power["propeller_efficiency"]
+    return p_total / v_h * 1000.0 / 3600.0 if v_h > 0 else math.inf
+
+
+def _energy_mirrored(power, params, st: Steady) -> float:
+    """Energy per km of one steady state, taken as one leg of a symmetric saw-tooth."""
+    ctl = st.controls
+    if ctl.get("n", 0.0) != 0.0:
+        return thrust_energy_wh_per_km(power, params, ctl["n"], st.speed, st.horizontal_speed)
+    d_b = ctl.get("dB", 0.0)
+    leg = (abs(d_b), st.horizontal_speed, st.climb_rate)
+    mirror = (-abs(d_b), st.horizontal_speed, -st.climb_rate)
+    travel = 4.0 * abs(ctl.get("dlp", 0.0))  # -dlp -> +dlp at the surface and back at the bottom
+    return glide_energy_wh_per_km(power, [leg, mirror], travel)
+
+
+def _in_table(params, name, x) -> bool:
+    lo, hi = params.control_ranges[name]
+    return lo <= x <= hi
+
+
+def steady_metrics(params, st: Steady, power, energy: float | None = None) -> dict[str, float]:
+    """Every steady-state metric of :data:`METRICS` from ``st``."""
+    from petrel_mj import maneuver
+
+    rate = abs(st.psi_dot)
+    straight = rate < STRAIGHT_RATE
+    v_h, climb = st.horizontal_speed, st.climb_rate
+    period = math.inf if straight else 2 * math.pi / rate
+    ctl = st.controls
+    out = {
+        "turning_diameter": math.inf if straight else 2 * v_h / rate,
+        "turn_period": period,
+        "rise_per_turn": math.inf if straight else climb * period,
+        "glide_speed": st.speed, "horizontal_speed": v_h, "climb_rate": climb,
+        "glide_ratio": v_h / abs(climb) if climb else math.inf,
+        "path_angle": math.degrees(math.atan2(climb, v_h)),
+        "pitch": math.degrees(st.theta), "roll": math.degrees(st.phi),
+        "alpha": math.degrees(st.alpha), "beta": math.degrees(st.beta),
+        "steering_effort": max(abs(ctl.get("delta_r", 0.0)) / params.control_ranges["delta_r"][1],
+                               abs(ctl.get("delta_v", 0.0)) / params.control_ranges["delta_v"][1]),
+        "pitch_mass_travel": abs(ctl.get("dlp", 0.0)), "pitch_mass_shift": ctl.get("dlp", 0.0),
+        "bladder_volume": abs(ctl.get("dB", 0.0)) / (params.rho * params.g) * 1e6,
+        "bladder_dB": ctl.get("dB", 0.0),
+    }
+    if power is not None:
+        out["energy_per_km"] = energy if energy is not None else _energy_mirrored(power, params, st)
+    full = {k: 0.0 for k in ("dB", "dlp", "delta_r", "n", "delta_h", "delta_v")}
+    full.update(ctl)
+    state = _state_for_indices(st)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            idx = maneuver.indices(params, st.nu, st.phi, st.theta, full)
+            auth = maneuver.authority(params, state, full)
+        except ValueError:  # solved controls outside Table I: indices are still defined
+            idx = maneuver.indices(params.with_overrides(_widened(params, full)), st.nu, st.phi,
+                                   st.theta, full)
+            auth = {k: math.nan for k in idx}
+    out.update({k: float(v) for k, v in idx.items()})
+    out.update({f"authority_{k}": float(v) for k, v in auth.items()})
+    return out
+
+
+def _widened(params, controls) -> dict:
+    """Overrides that widen Table I to contain ``controls`` (for solvers beyond the table)."""
+    out = {}
+    for name, x in controls.items():
+        lo, hi = params.control_ranges[name]
+        if not lo <= x <= hi:
+            span = max(abs(x) * 2.0, hi - lo)
+            out[f"controls.{name}"] = [min(lo, -span), max(hi, span)]
+    return out
+
+
+def pitch_response(rows: np.ndarray, band: float) -> dict[str, float]:
+    """Overshoot, settling and rise time of the pitch (column 5) of a run from rest."""
+    t, theta = rows[:, 0], rows[:, 5]
+    n_tail = max(5, len(theta) // 10)
+    final = float(np.mean(theta[-n_tail:]))
+    out = {"pitch_reached": math.degrees(final)}
+    if abs(final) < 1e-9:
+        out.update(pitch_overshoot=math.nan, settling_time=math.nan, rise_time=math.nan,
+                   pitch_peak=math.degrees(float(theta[np.argmax(np.abs(theta))])))
+        return out
+    sign = math.copysign(1.0, final)
+    peak = float(np.max(sign * theta)) * sign
+    out["pitch_peak"] = math.degrees(peak)
+    out["pitch_overshoot"] = max(0.0, 100.0 * (abs(peak) - abs(final)) / abs(final))
+    outside = np.nonzero(np.abs(theta - final) > band * abs(final))[0]
+    if len(outside) == 0:
+        out["settling_time"] = 0.0
+    elif outside[-1] == len(theta) - 1:
+        out["settling_time"] = math.inf
+    else:
+        out["settling_time"] = float(t[outside[-1] + 1] - t[0])
+    s = sign * theta / abs(final)
+    i10 = np.nonzero(s >= 0.1)[0]
+    i90 = np.nonzero(s >= 0.9)[0]
+    out["rise_time"] = float(t[i90[0]] - t[i10[0]]) if len(i10) and len(i90) else math.inf
+    return out
+
+
+# ----------------------------------------------------------------------------- solvers
+def eq12_dlp(params, pitch: float, delta_b: float) -> float:
+    """The pitch-mass shift that eq. (12), as printed, needs for pitch ``pitch`` (rad) at dB."""
+    from petrel_mj.equilibrium import signed_weight
+
+    c = params.coefficients
+    G, m, ya = signed_weight(params), params.mass, c["Ya"]
+    s_x = (params.roll_mass.m * params.l_rx + params.pitch_mass.m * params.l_p
+           + params.main_mass.m * params.l_xh)
+    den = G * ya * (params.roll_mass.m * params.l_rr + params.main_mass.m * params.l_yh)
+    bladder = delta_b * m * (ya * params.l_b - params.L * c["Na"])
+    return (math.tan(pitch) * den - bladder - G * ya * s_x) / (G * params.pitch_mass.m * ya)
+
+
+def glide_at_pitch(params, pitch: float, delta_b: float):
+    """Straight glide of the full model at pitch ``pitch`` (rad) with bladder ``delta_b`` (N).
+
+    Unknowns dlp, u, v; equations: surge, heave and pitch balance (roll, yaw and sway
+    balance by symmetry). Returns (controls, Trim-like steady state, residual).
+    """
+    from scipy.optimize import least_squares
+
+    from petrel_mj.reference import ReferenceModel
+
+    if not (abs(pitch) < math.pi / 2 and pitch != 0.0):
+        raise ScenarioFailed(f"pitch {math.degrees(pitch):g} deg must lie in (-90, 90) and not be 0")
+    if not delta_b * math.sin(pitch) > 0:
+        raise ScenarioFailed(f"no steady glide: dB = {delta_b:g} N and pitch {math.degrees(pitch):g} deg "
+                             "need the same sign (heavy dives nose down, light climbs nose up)")
+    c = params.coefficients
+    speed = math.sqrt(2.0 * delta_b * math.sin(pitch) / (-params.rho * params.S * c["X0"]))
+    alpha = -2.0 * delta_b * math.cos(pitch) / (params.rho * speed ** 2 * params.S * c["Ya"])
+
+    def state(x):
+        dlp, u, v = x
+        return np.array([0.0, 0.0, 0.0, 0.0, pitch, 0.0, u, v, 0.0, 0.0, 0.0, 0.0]), dlp
+
+    def residual(x):
+        y, dlp = state(x)
+        model = ReferenceModel(params, {"dB": delta_b, "dlp": dlp}, check=False)
+        d = model.derivative(0.0, y)
+        return np.array([d[6], d[7], d[11]])
+
+    x0 = np.array([eq12_dlp(params, pitch, delta_b), speed * math.cos(alpha), -speed * math.sin(alpha)])
+    sol = least_squares(residual, x0, xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=4000)
+    y, dlp = state(sol.x)
+    model = ReferenceModel(params, {"dB": delta_b, "dlp": float(dlp)}, check=False)
+    res = float(np.max(np.abs(model.derivative(0.0, y)[3:12])))
+    return float(dlp), float(sol.x[1]), float(sol.x[2]), res
+
+
+def _glide_steady(params, controls, u, v, theta) -> Steady:
+    from hydro.forces import flow_angles
+
+    speed, alpha, beta = flow_angles(u, v, 0.0)
+    climb = u * math.sin(theta) + v * math.cos(theta)
+    v_h = abs(u * math.cos(theta) - v * math.sin(theta))
+    return Steady(dict(controls), np.array([u, v, 0.0, 0.0, 0.0, 0.0]), 0.0, theta, float(speed),
+                  v_h, climb, 0.0, float(alpha), float(beta))
+
+
+RESIDUAL_TOL = 1e-8
+
+
+def _solve_glide_leg(params, settings, flip: bool):
+    """(controls, Steady, feasible) of one glide leg; ``flip`` mirrors it (the other leg)."""
+    from petrel_mj.equilibrium import glide_controls
+
+    s = -1.0 if flip else 1.0
+    if settings.get("pitch_deg") is not None:
+        pitch = s * math.radians(settings["pitch_deg"])
+        d_b = s * settings["dB"]
+        dlp, u, v, res = glide_at_pitch(params, pitch, d_b)
+        theta = pitch
+    else:
+        sol = glide_controls(params, s * math.radians(settings["path_angle_deg"]), settings["speed"])
+        d_b, dlp, u, v, res, theta = sol["dB"], sol["dlp"], sol["u"], sol["v"], sol["residual"], sol["theta"]
+    if not res < RESIDUAL_TOL:
+        raise ScenarioFailed(f"glide solver did not converge (residual {res:.3g})")
+    controls = {"dB": float(d_b), "dlp": float(dlp)}
+    feasible = _in_table(params, "dB", d_b) and _in_table(params, "dlp", dlp)
+    return controls, _glide_steady(params, controls, u, v, theta), feasible
+
+
+# --------------------------------------------------------------------------- scenarios
+def run_trim(params, settings, power, seed):
+    from petrel_mj.equilibrium import TrimError, trim
+    from petrel_mj.errors import ControlError
+
+    try:
+        state = trim(params, settings["controls"])
+    except TrimError as exc:
+        raise ScenarioFailed(str(exc)) from None
+    except ControlError as exc:
+        raise ScenarioFailed(str(exc)) from None
+    return steady_metrics(params, _steady_from_trim(state), power)
+
+
+def run_glide(params, settings, power, seed):
+    ctl, st, feasible = _solve_glide_leg(params, settings, flip=False)
+    energy = None
+    if power is not None:
+        ctl2, st2, _ = _solve_glide_leg(params, settings, flip=True)
+        travel = 2.0 * abs(ctl["dlp"] - ctl2["dlp"])
+        energy = glide_energy_wh_per_km(
+            power, [(ctl["dB"], st.horizontal_speed, st.climb_rate),
+                    (ctl2["dB"], st2.horizontal_speed, st2.climb_rate)], travel)
+    out = steady_metrics(params, st, power, energy)
+    out["feasible"] = 1.0 if feasible else 0.0
+    return out
+
+
+def run_eq12(params, settings, power, seed):
+    d_b = settings["dB"]
+    dlp = eq12_dlp(params, math.radians(settings["pitch_deg"]), d_b)
+    return {"pitch_mass_travel": abs(dlp), "pitch_mass_shift": dlp,
+            "bladder_volume": abs(d_b) / (params.rho * params.g) * 1e6, "bladder_dB": d_b,
+            "pitch": float(settings["pitch_deg"]),
+            "feasible": 1.0 if _in_table(params, "dB", d_b) and _in_table(params, "dlp", dlp) else 0.0}
+
+
+def _run_metrics(params, rows, controls, power, band):
+    if not np.all(np.isfinite(rows)):
+        raise ScenarioFailed("the run produced non-finite states")
+    out = steady_metrics(params, _steady_from_rows(rows, controls), power)
+    out.update(pitch_response(rows, band))
+    dh = controls.get("delta_h", 0.0)
+    out["pitch_per_elevator"] = out["pitch_reached"] / math.degrees(dh) if dh else math.nan
+    return out
+
+
+def run_simulate(params, settings, power, seed):
+    from petrel_mj.errors import PetrelError
+    from petrel_mj.experiments import simulate
+    from petrel_mj.params import control_vector
+
+    try:
+        controls = control_vector(settings["controls"], params)
+        rows = simulate(params, controls, settings["duration"], engine=settings["engine"],
+                        timestep=settings.get("timestep"), sample=settings["sample"],
+                        u0=settings["u0"])
+    except (PetrelError, RuntimeError) as exc:
+        raise ScenarioFailed(f"{type(exc).__name__}: {exc}") from None
+    return _run_metrics(params, rows, controls, power, settings["settle_band"])
+
+
+def run_experiment(params, settings, power, seed):
+    from petrel_mj.errors import PetrelError
+    from petrel_mj.experiments import EXPERIMENTS, run_experiment as run
+
+    name = settings["name"]
+    try:
+        rows, _metrics, _paper = run(name, params=params, engine=settings["engine"],
+                                     duration=settings.get("duration"))
+    except (PetrelError, RuntimeError) as exc:
+        raise ScenarioFailed(f"{type(exc).__name__}: {exc}") from None
+    return _run_metrics(params, rows, dict(EXPERIMENTS[name].controls), power, settings["settle_band"])
+
+
+def run_task(params, settings, power, seed):
+    import tasks
+    from tasks.controllers import baseline_for, run_episode
+
+    name = settings["name"]
+    task_seed = settings.get("seed")
+    if task_seed is None:
+        task_seed = seed
+    kwargs = {"vehicle": params, "random": int(task_seed), **(settings.get("options") or {})}
+    try:
+        env = tasks.load(name, task_kwargs=kwargs)
+        controller = baseline_for(env)
+        score, _steps = run_episode(env, controller, settings.get("seconds"))
+        raw = controller.metrics()
+    except (tasks.DivergedError, ValueError, RuntimeError) as exc:
+        raise ScenarioFailed(f"{type(exc).__name__}: {exc}") from None
+    out = {"score": float(score)}
+    for metric, (key, factor) in TASK_METRICS.get(name, {}).items():
+        if key == "<log>":
+            log = np.array(controller.log)
+            out[metric] = pitch_response(log, 0.02)[metric]
+        else:
+            out[metric] = float(raw[key]) * factor
+    return out
+
+
+RUNNERS = {"trim": run_trim, "glide": run_glide, "eq12": run_eq12, "simulate": run_simulate,
+           "experiment": run_experiment, "task": run_task}
