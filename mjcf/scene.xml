@@ -23,7 +23,7 @@
 
   <worldbody>
     <light name="sun" pos="0 0 40" dir="0 0 -1" directional="true" diffuse="0.6 0.65 0.7"/>
-    <geom name="seabed" type="plane" pos="0 0 -30" size="0 0 5" material="seabed"
+    <geom name="seabed" type="plane" pos="0 0 -60" size="0 0 5" material="seabed"
           contype="0" conaffinity="0"/>
   </worldbody>
 </mujoco>

@@ -3,10 +3,12 @@ import os as _os
 import platform as _platform
 import sys as _sys
 
-# Offscreen rendering defaults to EGL on Linux (Mesa runs it on the CPU). MuJoCo and
-# dm_control read MUJOCO_GL when they are first imported, so it is set before them.
+# Offscreen rendering defaults to EGL on Linux (Mesa runs it on the CPU), OSMesa if EGL
+# cannot start. MuJoCo and dm_control read MUJOCO_GL when first imported: choose before them.
 if _platform.system() == "Linux" and "mujoco" not in _sys.modules:
-    _os.environ.setdefault("MUJOCO_GL", "egl")
+    from petrel_mj import _gl_probe
+
+    _gl_probe.choose()
 from petrel_mj.errors import ControlError, ParameterError, PetrelError, SimulationDiverged
 from petrel_mj.params import CONTROL_NAMES, VehicleParams, load
 from petrel_mj.sim import STATE_COLUMNS, Simulation

@@ -49,7 +49,7 @@ def fig4_pitch(directory, scale=1.0):
     """Pitch response to elevator steps, with (Y'a = 11) and without (Y'a = 4) wings."""
     plt = _plt()
     base = load()
-    duration = max(10.0, 60.0 * scale)
+    duration = max(40.0, 60.0 * scale)  # the pitch settles in about 30 s
     fig, ax = plt.subplots(figsize=(7, 4))
     out = {}
     for wings, style in ((True, "-"), (False, "--")):

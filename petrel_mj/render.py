@@ -12,6 +12,7 @@ backend is in use and how to choose another.
 from __future__ import annotations
 
 import collections
+import contextlib
 import logging
 import math
 import os
@@ -19,9 +20,12 @@ import os
 import mujoco
 import numpy as np
 
+from petrel_mj import _gl_probe
+
 log = logging.getLogger("petrel_mj.render")
 _BACKEND: dict = {}
-_HOW = ("choose another with MUJOCO_GL=egl|osmesa|glfw (osmesa needs libosmesa6, glfw a display)")
+_HOW = ("choose another with MUJOCO_GL=egl|osmesa|glfw before starting Python (osmesa needs "
+        "libosmesa6, glfw a display)")
 
 
 class RenderError(RuntimeError):
@@ -43,17 +47,18 @@ def _context_class(name):
 def open_context(width: int, height: int):
     """An OpenGL context for offscreen rendering, falling back from EGL to OSMesa."""
     chosen = os.environ.get("MUJOCO_GL", "").strip().lower()
-    user_set = bool(chosen) and not _BACKEND.get("defaulted", False)
     candidates = [chosen] if chosen and chosen != "egl" else ["egl", "osmesa"]
-    if user_set and chosen == "egl" and os.environ.get("PETREL_MJ_NO_FALLBACK"):
-        candidates = ["egl"]
-    errors = []
+    errors = list(_gl_probe.NOTES)
     for name in candidates:
+        context = None
         try:
             context = _context_class(name)(width, height)
             context.make_current()
         except Exception as exc:  # noqa: BLE001 - any failure means: try the next one
             errors.append(f"{name}: {type(exc).__name__}: {exc}")
+            if context is not None:
+                with contextlib.suppress(Exception):
+                    context.free()
             continue
         if _BACKEND.get("name") != name:
             _BACKEND["name"] = name
@@ -104,6 +109,32 @@ class Renderer:
         self._hull = model.body("hull").id
         self._fog0 = np.array(model.vis.rgba.fog)
         self._haze0 = np.array(model.vis.rgba.haze)
+        sky = [i for i in range(model.ntex) if model.tex_type[i] == mujoco.mjtTexture.mjTEXTURE_SKYBOX]
+        self._sky = sky[0] if sky else None
+        if self._sky is not None:
+            adr, size = self._tex_span(self._sky)
+            self._sky0 = np.array(model.tex_data[adr:adr + size])
+        self._sky_tint = 1.0
+
+    def _tex_span(self, tex):
+        m = self.model
+        size = int(m.tex_width[tex] * m.tex_height[tex] * m.tex_nchannel[tex])
+        return int(m.tex_adr[tex]), size
+
+    def _tint_water(self, tint):
+        """Darken fog, haze and the skybox (which MuJoCo does not fog) by ``tint``.
+
+        The fog colour lives in the rendering context (copied from the model when the
+        context was made); haze is read from the model at each render.
+        """
+        self._mjr.fogRGBA[:3] = self._fog0[:3] * tint
+        self.model.vis.rgba.haze[:3] = self._haze0[:3] * tint
+        if self._sky is not None and abs(tint - self._sky_tint) > 0.01:
+            adr, size = self._tex_span(self._sky)
+            self.model.tex_data[adr:adr + size] = (self._sky0 * tint).astype(np.uint8)
+            mujoco.mjr_uploadTexture(self.model, self._mjr, self._sky)
+            self.model.tex_data[adr:adr + size] = self._sky0  # the model itself stays as it was
+            self._sky_tint = tint
 
     def close(self):
         if self._context is not None:
@@ -189,13 +220,10 @@ class Renderer:
                                mujoco.mjtCatBit.mjCAT_ALL, self.scene)
         self._decorate(data)
         depth = max(0.0, -float(data.xpos[self._hull][2]))
-        tint = 1.0 / (1.0 + depth / 40.0)  # darker water deeper down
-        self.model.vis.rgba.fog[:3] = self._fog0[:3] * tint
-        self.model.vis.rgba.haze[:3] = self._haze0[:3] * tint
+        self._tint_water(round(1.0 / (1.0 + depth / 40.0), 2))  # darker water deeper down
         try:
             mujoco.mjr_render(self._rect, self.scene, self._mjr)
         finally:
-            self.model.vis.rgba.fog[:] = self._fog0
             self.model.vis.rgba.haze[:] = self._haze0
         mujoco.mjr_readPixels(self._rgb, None, self._rect, self._mjr)
         return np.flipud(self._rgb).copy()

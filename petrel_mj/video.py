@@ -51,7 +51,7 @@ def frame_source(name: str, seconds: float | None, frame_interval: float, seed: 
 
         def frames() -> Iterator[float]:
             yield sim.time
-            while sim.time < total - 1e-9:
+            for _ in range(int(math.floor(total / (nper * sim.timestep) + 1e-9))):
                 sim.step(nper)
                 yield sim.time
 
@@ -73,11 +73,14 @@ def frame_source(name: str, seconds: float | None, frame_interval: float, seed: 
         controller.reset()
         yield env.physics.data.time
         steps = 0
-        while not timestep.last() and env.physics.data.time < total - 1e-9:
-            timestep = env.step(controller(timestep))
-            steps += 1
-            if steps % k == 0:
-                yield env.physics.data.time
+        nsteps = int(math.floor(total / dt + 1e-9))
+        while not timestep.last() and steps + k <= nsteps:
+            for _ in range(k):
+                timestep = env.step(controller(timestep))
+                steps += 1
+                if timestep.last():
+                    break
+            yield env.physics.data.time
 
     physics = env.physics
     return physics.model.ptr, physics.data.ptr, total, k * dt, frames()

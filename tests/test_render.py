@@ -20,6 +20,7 @@ and diff.png (|difference| x 4) into a pytest temporary directory named in the m
 from __future__ import annotations
 
 import math
+import ctypes.util
 import os
 import re
 import subprocess
@@ -44,10 +45,12 @@ GOLDEN_SIZE = (160, 120)  # width, height
 # pixels, and rendering without multisampling (a stand-in for another Mesa's rasterizer
 # and antialiasing) gives mean 0.27, 99th percentile 4 and 29 pixels off by more than 64.
 # Real changes give: side camera instead of chase mean 22.6; the vehicle 5 m deeper mean
-# 4.7 (darker water); the vehicle hidden, or yawed by 0.1 rad, mean < 1 and 99th
+# 4.7 (the seabed nearer); the vehicle hidden, or yawed by 0.1 rad, mean < 1 and 99th
 # percentile 0-6 (it covers < 1 % of a 160x120 frame) but 80-93 pixels off by more than
 # 64. Hence three bounds: the mean and 99th percentile catch global changes (camera,
-# fog, light, seabed), the count of badly wrong pixels catches the small vehicle.
+# fog, light, seabed), the count of badly wrong pixels catches the small vehicle. The
+# sub-pixel marine snow (7 bad pixels without it) and the rudder angle are below this
+# tolerance; test_decorations_are_drawn checks snow and trail directly.
 GOLDEN_MEAN_TOL = 3.0       # mean |difference| over all pixels and channels
 GOLDEN_P99_TOL = 40.0       # 99th percentile of |difference| over pixels and channels
 GOLDEN_BAD_LEVEL = 64       # a pixel is "bad" when one channel is off by more than this
@@ -106,8 +109,8 @@ def test_frame_from_each_camera(start_sim, renderer, camera):
     # the vehicle is in view and near where project() puts it
     yellow = _yellow(img)
     assert yellow.sum() >= 20, f"{camera}: hull not visible ({yellow.sum()} yellow pixels)"
-    col, row, depth = renderer.project(start_sim.data, start_sim.data.xpos[start_sim.index.hull_body],
-                                       camera)
+    hull_pos = start_sim.data.xpos[start_sim.index.hull_body]
+    col, row, depth = renderer.project(start_sim.data, hull_pos, camera)
     ys, xs = np.nonzero(yellow)
     assert depth > 0
     assert abs(xs.mean() - col) < 8 and abs(ys.mean() - row) < 8, (camera, col, row, xs.mean(),
@@ -177,8 +180,8 @@ def test_fog_tinted_by_depth_during_render_only(monkeypatch):
     seen = []
     real = mujoco.mjr_render
 
-    def spy(rect, scene, context):
-        seen.append((np.array(sim.model.vis.rgba.fog), np.array(sim.model.vis.rgba.haze)))
+    def spy(rect, scene, context):  # the fog colour MuJoCo uses lives in the context
+        seen.append((np.array(context.fogRGBA), np.array(sim.model.vis.rgba.haze)))
         return real(rect, scene, context)
 
     fog0, haze0 = np.array(sim.model.vis.rgba.fog), np.array(sim.model.vis.rgba.haze)
@@ -203,11 +206,6 @@ def _water_colour(depth):
         return r.render(sim.data)[:5].reshape(-1, 3).mean(axis=0)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "package bug: 'darker water deeper down' does not show. Renderer tints only "
-    "vis.rgba.fog/haze, which MuJoCo applies to geoms (beyond fogstart = 8 m) and the "
-    "horizon haze, not to the skybox that fills the open water: the water is RGB "
-    "(10, 56, 82) at 0, 25, 60 and 100 m alike"))
 def test_open_water_darker_deeper_down():
     surface, deep = _water_colour(0.0), _water_colour(25.0)
     assert deep.mean() < surface.mean() - 5, (surface, deep)
@@ -218,12 +216,9 @@ def test_open_water_darker_deeper_down():
 
 
 class _FakeContext:
-    made = []
-
     def __init__(self, width, height):
         self.size = (width, height)
         self.current = False
-        _FakeContext.made.append(self)
 
     def make_current(self):
         self.current = True
@@ -238,7 +233,6 @@ def clean_backend(monkeypatch):
     monkeypatch.setattr(render, "_BACKEND", {})
     monkeypatch.setenv("MUJOCO_GL", "egl")
     monkeypatch.delenv("PETREL_MJ_NO_FALLBACK", raising=False)
-    _FakeContext.made = []
     return monkeypatch
 
 
@@ -341,11 +335,6 @@ else:
 """
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "package bug: the OSMesa fallback can never load in-process. `import mujoco` with "
-    "MUJOCO_GL=egl imports mujoco.egl, which sets PYOPENGL_PLATFORM=egl, and mujoco.osmesa "
-    "then refuses to import ('PYOPENGL_PLATFORM ... is set to egl'), whether or not "
-    "libOSMesa is installed"))
 def test_real_egl_failure_tries_osmesa():
     """EGL made to fail for real (no glvnd vendor file): the OSMesa attempt must be genuine."""
     env = {**os.environ, "MUJOCO_GL": "egl",
@@ -354,10 +343,13 @@ def test_real_egl_failure_tries_osmesa():
     out = subprocess.run([sys.executable, "-c", _REAL_FALLBACK], env=env, capture_output=True,
                          text=True, timeout=120)
     text = out.stdout + out.stderr
-    if text.startswith("OK") and "MUJOCO_GL=egl" in text:
+    if text.startswith("OK") and "rendering with MUJOCO_GL=egl" in text:
         pytest.skip("could not make EGL fail in a subprocess")
     if text.startswith("OK"):
+        assert "rendering with MUJOCO_GL=osmesa" in text and "egl:" in text, text
         return  # the fallback worked
+    if ctypes.util.find_library("OSMesa"):
+        pytest.fail(f"libOSMesa is installed but the fallback failed: {text}")
     assert "ERROR" in text, text
     osmesa_part = text.split("osmesa:", 1)[1]
     assert "PYOPENGL_PLATFORM" not in osmesa_part, text
@@ -472,11 +464,6 @@ def test_helix_video_reads_back(helix_video, start_sim):
     assert np.abs(frames[-1].astype(int) - frames[0]).mean() > 0.5  # the scene moved
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "package bug: an experiment video whose length is not a whole number of frame intervals "
-    "gets one frame past `seconds` (20 s at 10x: interval 17 steps = 0.34 s, 60 frames, the "
-    "last at t = 20.06 s), while record() predicts floor(20 / 0.34) + 1 = 59 for its "
-    "progress callback"))
 def test_helix_video_frame_arithmetic(helix_video):
     _path, info, calls = helix_video
     assert info["frames"] == _expected_frames(info)
@@ -729,11 +716,6 @@ def test_fig4_numbers_present(figures_005):
             assert math.isfinite(entry["final_pitch_deg"]) and entry["final_pitch_deg"] > 0
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "package bug: fig4 at scale=0.05 runs max(10, 60 * scale) = 10 s, before the pitch has "
-    "settled; overshoot_percent takes the mean of the last 10 % as the final value, so the "
-    "numbers (and the report at reduced scale) show overshoot with wings (12.8, 9.5, 8.2 %) "
-    "and, at dh = 0.2, more than without wings (7.9 %)"))
 def test_fig4_wings_reduce_overshoot_at_reduced_scale(figures_005):
     numbers = figures_005[1]["fig4"][1]
     for dh in ("0.05", "0.1", "0.2"):
@@ -773,7 +755,8 @@ def test_report(tmp_path):
     for i in headers:
         cells = [c.strip() for c in lines[i].strip("|").split("|")]
         assert "paper" in cells and any(c.startswith("model") for c in cells), lines[i]
-        assert re.fullmatch(r"\|(---\|)+", lines[i + 1]) and lines[i + 1].count("|") == len(cells) + 1
+        assert re.fullmatch(r"\|(---\|)+", lines[i + 1])
+        assert lines[i + 1].count("|") == len(cells) + 1
         j = i + 2
         assert lines[j].startswith("|"), "table without rows"
         while j < len(lines) and lines[j].startswith("|"):

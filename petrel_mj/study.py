@@ -1,0 +1,298 @@
+"""Design studies: ``petrel-mj study FILE.yaml [--backend local|ray] [--workers N] [--resume]``.
+
+A study file names design variables, scenarios, metrics and a sampler; the runner
+evaluates every design (in parallel), writes one row per finished design to a SQLite
+store, and at the end exports a CSV, plots and a markdown summary beside the store.
+``python -m petrel_mj.study`` runs the same command line.
+
+The study file (YAML; every error names its line)::
+
+    name: steering                # names the output folder: <study dir>/<name>/
+    description: >                # free text, shown in summary.md
+      Rudder against roll-mass steering.
+    vehicle: null                 # vehicle YAML relative to this file (default: the paper's PETREL)
+    seed: 0                       # base seed (sampler default, per-design task seeds)
+
+    design:                       # design variables, in order (the axes of a grid)
+      roll_mass.l_rr: {range: [0.045, 1.2], levels: 12}   # a vehicle parameter by its path
+      coefficients.Ya: {values: [4, 11]}                  # a list of values ("choices" too)
+      rudder:                                             # a free name that sets ...
+        set: [scenarios.turn.controls.delta_v]            # ... scenario settings (or power.KEY)
+        range: [0.05, 0.785]
+        scale: linear                                     # or log
+
+    scenarios:                    # one kind key each; petrel_mj.studies.metrics documents them
+      turn:  {trim: {controls: {dB: 7, dlp: 0.1, delta_v: 0.7}}}
+      dive:  {glide: {pitch_deg: -30, dB: -4.905}}       # or {path_angle_deg: -30, speed: 0.3}
+      eq12:  {eq12: {pitch_deg: -30, dB: -4.905}}
+      step:  {simulate: {controls: {n: 13.333, delta_h: 0.1}, duration: 100, sample: 0.2, u0: 0.01}}
+      fig6:  {experiment: helix-rudder, duration: 600}
+      pool:  {task: turning_circle, seconds: 120, options: {one_fin: true}}
+
+    metrics:                      # column: scenario.metric (or a list of scenario.metric)
+      diameter: turn.turning_diameter
+      energy: turn.energy_per_km
+
+    sampler: {kind: grid, levels: 5}            # every combination, in design order
+    # sampler: {kind: lhs, samples: 200, seed: 1}   # also sobol, halton (scipy.stats.qmc)
+    # sampler: {kind: optuna, trials: 80, population: 20, batch: 20, algorithm: nsga2,
+    #           objectives: {diameter: minimize, energy: minimize}}
+    objectives: {diameter: minimize, energy: minimize}   # Pareto front of the report (optional)
+
+    power:                        # the power model of energy_per_km (Wh per horizontal km)
+      hotel_W: 1.0                # W: electronics, always on
+      propeller_efficiency: 0.3   # shaft-to-water: propeller power = thrust * speed / eff
+      pump_efficiency: 0.4        # pump energy = bladder volume change * rho g depth / eff
+      depth_m: 50                 # saw-tooth between the surface and this depth
+      pitch_energy_J_per_m: 0     # optional: energy per metre of pitch-mass travel
+
+    report:                       # not part of the results: can change without a rerun
+      plots:
+        - {kind: line, x: roll_mass.l_rr, y: diameter, group: coefficients.Ya}
+        - {kind: scatter, x: energy, y: diameter, color: rudder}
+        - {kind: pareto, x: energy, y: diameter}
+        - {kind: sensitivity}     # Spearman rank correlation of each metric with each variable
+      analysis: steering          # a named analysis of petrel_mj.studies.paper
+
+Semantics. A design's id is its index in the sampler's deterministic sequence (grid
+order, the seeded quasi-random sequence, or optuna's trial number). Results depend on
+the design-relevant content of the file only (vehicle, seed, design, scenarios, metrics,
+sampler, power), whose SHA-256 is stored: ``--resume`` continues a store made by the
+same content and refuses any other. A design whose scenario fails (no steady state,
+diverged run, parameters that are not physical) is stored with status ``failed``, the
+reason in ``error`` and empty metrics of that scenario. Runs are bitwise reproducible:
+an interrupted and resumed run, a local and a Ray run give the same rows.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+from petrel_mj.studies.backends import BACKENDS, make_backend
+from petrel_mj.studies.samplers import OptunaDriver, design_count, design_sequence
+from petrel_mj.studies.spec import Study, StudyError, load_study
+from petrel_mj.studies.store import Store, write_csv_atomic
+
+__all__ = ["Study", "StudyError", "load_study", "run_study", "export_csv", "add_arguments",
+           "cmd_study", "main"]
+
+
+class _Bar:
+    """Designs done / total with the time left: tqdm on a terminal, quiet otherwise."""
+
+    def __init__(self, total, initial, desc, enabled=None):
+        self.bar = None
+        if enabled or (enabled is None and sys.stderr.isatty()):
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, initial=initial, desc=desc, unit="design", smoothing=0.1,
+                            dynamic_ncols=True,
+                            bar_format="{l_bar}{bar}| {n}/{total} designs [{elapsed}<{remaining}, "
+                                       "{rate_fmt}]")
+
+    def update(self, n=1):
+        if self.bar is not None:
+            self.bar.update(n)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+def store_path(study: Study, output=None) -> Path:
+    return Path(output) if output else study.default_store()
+
+
+def export_csv(study: Study, store: Store, path: Path | None = None) -> Path:
+    """All stored designs in id order (with a Pareto flag when the study has objectives)."""
+    from petrel_mj.studies.report import pareto_mask
+
+    path = Path(path) if path else store.path.with_suffix(".csv")
+    header = store.columns()
+    rows = store.rows()
+    if study.objectives:
+        mask = pareto_mask(store.records(), study.objectives)
+        header = header + ["pareto"]
+        rows = [tuple(r) + (1 if m else 0,) for r, m in zip(rows, mask)]
+    return write_csv_atomic(path, header, rows)
+
+
+def plan(study: Study, output=None) -> str:
+    """What a run of ``study`` would do (``--dry-run``)."""
+    lines = [f"study {study.name} ({study.source}), content hash {study.hash[:12]}",
+             f"  designs: {design_count(study)} ({study.sampler.kind} sampler)",
+             "  variables: " + ", ".join(
+                 f"{v.name} {'[%g, %g]' % (v.low, v.high) if v.is_range else list(v.choices)}"
+                 for v in study.variables),
+             "  scenarios: " + ", ".join(f"{k} ({s['kind']})" for k, s in study.scenarios.items()),
+             "  metrics: " + ", ".join(f"{m.column} = {m.scenario}.{m.metric} [{m.unit}]"
+                                       for m in study.metrics),
+             f"  store: {store_path(study, output)}"]
+    return "\n".join(lines)
+
+
+def run_study(study, *, backend: str = "local", workers: int | None = None,
+              address: str | None = None, resume: bool = False, overwrite: bool = False,
+              output=None, progress: bool | None = None, report: bool = True,
+              log=None) -> dict:
+    """Run a study (a :class:`Study` or the path of its file) to the end.
+
+    Returns a summary: designs, new (evaluated now), failed, elapsed_s,
+    designs_per_minute (of the new ones), and the paths written.
+    """
+    log = log or (lambda text: print(text, file=sys.stderr))
+    if not isinstance(study, Study):
+        study = load_study(study)
+    if resume and overwrite:
+        raise StudyError("--resume and --overwrite exclude each other")
+    runner = make_backend(backend, workers, address)
+    path = store_path(study, output)
+    total = design_count(study)
+    t0 = time.perf_counter()
+    new = 0
+    with Store(path, study, resume=resume, overwrite=overwrite) as store:
+        done = store.done_ids()
+        bar = _Bar(total, len(done), study.name, progress)
+        payload = study.payload()
+        try:
+            with runner:
+                started = False
+                if study.sampler.kind == "optuna":
+                    driver = OptunaDriver(study)
+                    stored = {r["design_id"]: r for r in store.records()}
+                    for batch in driver.batches():
+                        todo = []
+                        for _trial, i, values in batch:
+                            if i in stored:
+                                driver.check_replay(i, values, {k: stored[i][k] for k in values})
+                            else:
+                                todo.append((i, values))
+                        if todo and not started:
+                            runner.start(payload)
+                            started = True
+                        for i, values, result in (runner.run(todo) if todo else ()):
+                            store.insert(i, values, result)
+                            new += 1
+                            bar.update()
+                            stored[i] = {"status": result["status"], **result["metrics"]}
+                        for trial, i, _values in batch:
+                            rec = stored[i]
+                            driver.tell(trial, {c: rec[c] for c in study.metric_columns}, rec["status"])
+                else:
+                    todo = [(i, d) for i, d in enumerate(design_sequence(study)) if i not in done]
+                    if todo:
+                        runner.start(payload)
+                        for i, values, result in runner.run(todo):
+                            store.insert(i, values, result)
+                            new += 1
+                            bar.update()
+        except KeyboardInterrupt:
+            bar.close()
+            log(f"study {study.name}: interrupted with {store.count()} of {total} designs stored "
+                f"in {path}; rerun with --resume to finish")
+            raise
+        bar.close()
+        elapsed = time.perf_counter() - t0
+        stored_n = store.count()
+        failed = store.conn.execute("SELECT COUNT(*) FROM designs WHERE status = 'failed'").fetchone()[0]
+        csv_path = export_csv(study, store)
+        written = [csv_path]
+        if report:
+            from petrel_mj.studies.report import write_report
+
+            written += write_report(study, store, path.parent)
+    rate = 60.0 * new / elapsed if new and elapsed > 0 else math.nan
+    summary = {"name": study.name, "designs": stored_n, "total": total, "new": new, "failed": failed,
+               "elapsed_s": elapsed, "designs_per_minute": rate, "store": str(path),
+               "csv": str(csv_path), "written": [str(p) for p in written],
+               "backend": runner.name, "workers": getattr(runner, "workers", None)}
+    log(f"study {study.name}: {stored_n}/{total} designs ({new} new, {failed} failed) in "
+        f"{elapsed:.1f} s" + (f", {rate:.0f} designs/min" if new else "") + f"; store {path}")
+    return summary
+
+
+def report_only(study, output=None) -> list:
+    """Rewrite the CSV, plots and summary of a finished store, without simulating."""
+    if not isinstance(study, Study):
+        study = load_study(study)
+    from petrel_mj.studies.report import write_report
+
+    path = store_path(study, output)
+    with Store(path, study, readonly=True) as store:
+        return [export_csv(study, store)] + write_report(study, store, path.parent)
+
+
+# ------------------------------------------------------------------------------ CLI
+def _workers(text):
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--workers must be an integer, got '{text}'") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"--workers must be >= 1, got {n}")
+    return n
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The arguments of ``petrel-mj study``."""
+    parser.add_argument("file", help="study YAML file")
+    parser.add_argument("--backend", choices=BACKENDS, default="local",
+                        help="local: a process pool on this machine (default); ray: a Ray cluster; "
+                             "serial: this process")
+    parser.add_argument("--workers", type=_workers, default=None,
+                        help="worker processes (local) or CPUs of a local Ray (default: all cores)")
+    parser.add_argument("--address", default=None,
+                        help="Ray cluster address for --backend ray (e.g. auto or ray://HOST:10001)")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue a stopped study: finished designs are kept, not recomputed")
+    parser.add_argument("--overwrite", action="store_true", help="delete an existing store first")
+    parser.add_argument("--output", default=None,
+                        help="SQLite store (default: <study dir>/<name>/<name>.sqlite); the CSV, "
+                             "plots and summary.md go beside it")
+    parser.add_argument("--no-report", dest="report", action="store_false",
+                        help="skip plots and summary.md (the CSV is always written)")
+    parser.add_argument("--report-only", action="store_true",
+                        help="rewrite CSV, plots and summary.md from the store; no simulation")
+    parser.add_argument("--dry-run", action="store_true", help="validate the file, print the plan")
+    parser.add_argument("--no-progress", dest="progress", action="store_const", const=False,
+                        default=None, help="no progress bar even on a terminal")
+
+
+def cmd_study(args) -> int:
+    study = load_study(args.file)
+    if args.dry_run:
+        print(plan(study, args.output))
+        return 0
+    if args.report_only:
+        for p in report_only(study, args.output):
+            print(p)
+        return 0
+    summary = run_study(study, backend=args.backend, workers=args.workers, address=args.address,
+                        resume=args.resume, overwrite=args.overwrite, output=args.output,
+                        progress=args.progress, report=args.report)
+    for p in summary["written"]:
+        print(p)
+    return 0
+
+
+def main(argv=None) -> int:
+    """``python -m petrel_mj.study FILE ...`` (the same as ``petrel-mj study``)."""
+    from petrel_mj.errors import PetrelError
+
+    parser = argparse.ArgumentParser(prog="petrel-mj study", description=__doc__.splitlines()[0])
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return cmd_study(args)
+    except (PetrelError, ValueError) as exc:
+        print(f"petrel-mj: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
