@@ -10,7 +10,7 @@
     <rgba haze="0.05 0.25 0.35 1" fog="0.04 0.22 0.32 1"/>
     <map fogstart="8" fogend="60" znear="0.05" zfar="400"/>
     <global offwidth="1280" offheight="720" azimuth="150" elevation="-15"/>
-    <quality shadowsize="2048"/>
+    <quality shadowsize="1024"/>
   </visual>
 
   <asset>
