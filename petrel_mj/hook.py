@@ -113,10 +113,6 @@ def _doubles(address, size):
     return carray(_int_to_voidptr(address), (size,), np.float64)
 
 
-def _struct_words(obj, nwords):
-    return np.ctypeslib.as_array((ctypes.c_uint64 * nwords).from_address(obj._address))
-
-
 def _find_pointer_offset(structs, field, limit_bytes=1 << 21):
     """Byte offset of pointer field ``field`` in the C struct behind each of ``structs``.
 
