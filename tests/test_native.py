@@ -8,7 +8,7 @@ from mujoco import rollout
 from petrel_mj import Simulation, hook
 
 HELIX = {"dB": 7.0, "dlp": 0.1, "delta_v": 0.7}
-KIND = mujoco.mjtState.mjSTATE_FULLPHYSICS
+KIND = mujoco.mjtState.mjSTATE_FULLPHYSICS  # what mujoco.rollout takes; ctrl goes separately
 
 
 def _state(model, data):
@@ -41,6 +41,7 @@ def test_a_copied_model_keeps_its_hydrodynamics():
     twin = copy.deepcopy(sim.model)
     data = mujoco.MjData(twin)
     mujoco.mj_setState(twin, data, x0, KIND)
+    data.ctrl[:] = sim.data.ctrl
     for _ in range(200):
         mujoco.mj_step(twin, data)
     sim.step(200)
