@@ -440,6 +440,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vehicle", default=None)
     p.set_defaults(func=cmd_maneuverability)
 
+    from petrel_mj.study import add_arguments as _study_arguments, cmd_study
+
+    p = sub.add_parser("study", help="design study from a YAML file: variables, scenarios, "
+                                     "metrics, sampler; results to SQLite, CSV, plots, summary.md")
+    _study_arguments(p)
+    p.set_defaults(func=cmd_study)
+
     p = sub.add_parser("view", help="interactive MuJoCo viewer with the hydrodynamics (needs a display)")
     p.add_argument("--controls", default="", help="initial controls, e.g. dB=7,dlp=0.1")
     p.add_argument("--vehicle", default=None)

@@ -186,30 +186,38 @@ class TrimError(RuntimeError):
 
 
 def trim(params: VehicleParams, controls: Mapping[str, float], *, guess=None, tol=1e-10) -> Trim:
-    """Steady state of the full model for constant ``controls``.
+    """Steady state of the full model for constant ``controls``, moving forward (u > 0).
 
-    Newton-type least squares on d(nu)/dt = 0, d(phi)/dt = d(theta)/dt = 0 from the eq.
-    (11)/(12) glide (or ``guess``: (u, v, w, p, q, r, phi, theta)); if that does not
-    converge, from the end of a 600 s reference run.
+    Least squares on d(nu)/dt = 0, d(phi)/dt = d(theta)/dt = 0 from the eq. (11)/(12)
+    glide (or ``guess``: (u, v, w, p, q, r, phi, theta)); if that does not converge, once
+    more from the end of a 600 s MuJoCo run (a fraction of a second; the scipy reference
+    can take minutes where no forward glide exists). Raises :class:`TrimError`.
     """
+    from petrel_mj.errors import PetrelError
+    from petrel_mj.experiments import simulate
+
     ctl = control_vector(controls, params)
     model = ReferenceModel(params, ctl)
-    starts = [np.asarray(guess, float)] if guess is not None else [_guess(params, ctl)]
-    best = None
+    x0 = np.asarray(guess, float) if guess is not None else _guess(params, ctl)
+    best = np.inf
     for attempt in range(2):
-        for x0 in starts:
-            sol = least_squares(lambda x: _steady_residual(model, x), x0, xtol=1e-15,
-                                ftol=1e-15, gtol=1e-15, max_nfev=2000)
-            res = float(np.max(np.abs(_steady_residual(model, sol.x))))
-            if best is None or res < best[1]:
-                best = (sol.x, res)
-            if res < tol and sol.x[0] > 0:
-                return Trim(ctl, sol.x[:6].copy(), float(sol.x[6]), float(sol.x[7]), res)
-        y0 = np.zeros(12)
-        y0[6] = 0.01
-        rows = model.simulate(600.0, 600.0, y0=y0, rtol=1e-8, atol=1e-10)
-        starts = [np.concatenate([rows[-1, 7:13], rows[-1, 4:6]])]
-    raise TrimError(f"trim did not converge for controls {ctl} (residual {best[1]:.3g})")
+        sol = least_squares(lambda x: _steady_residual(model, x), x0, xtol=1e-15,
+                            ftol=1e-15, gtol=1e-15, max_nfev=2000)
+        res = float(np.max(np.abs(_steady_residual(model, sol.x))))
+        best = min(best, res)
+        if res < tol and sol.x[0] > 0:
+            return Trim(ctl, sol.x[:6].copy(), float(sol.x[6]), float(sol.x[7]), res)
+        if attempt == 0:
+            try:
+                rows = simulate(params, ctl, 600.0, sample=600.0, u0=0.001)
+            except (PetrelError, RuntimeError) as exc:
+                raise TrimError(f"no steady state for controls {ctl}: the 600 s run failed "
+                                f"({exc})") from None
+            if not np.all(np.isfinite(rows[-1])):
+                break
+            x0 = np.concatenate([rows[-1, 7:13], rows[-1, 4:6]])
+    raise TrimError(f"no steady forward state for controls "
+                    f"{ {k: v for k, v in ctl.items() if v} } (best residual {best:.3g})")
 
 
 def glide_controls(params: VehicleParams, path_angle: float, speed: float, *,

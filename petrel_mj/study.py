@@ -76,8 +76,16 @@ from petrel_mj.studies.samplers import OptunaDriver, design_count, design_sequen
 from petrel_mj.studies.spec import Study, StudyError, load_study
 from petrel_mj.studies.store import Store, write_csv_atomic
 
-__all__ = ["Study", "StudyError", "load_study", "run_study", "export_csv", "add_arguments",
-           "cmd_study", "main"]
+__all__ = [
+    "Study",
+    "StudyError",
+    "add_arguments",
+    "cmd_study",
+    "export_csv",
+    "load_study",
+    "main",
+    "run_study",
+]
 
 
 class _Bar:
@@ -125,7 +133,7 @@ def plan(study: Study, output=None) -> str:
     lines = [f"study {study.name} ({study.source}), content hash {study.hash[:12]}",
              f"  designs: {design_count(study)} ({study.sampler.kind} sampler)",
              "  variables: " + ", ".join(
-                 f"{v.name} {'[%g, %g]' % (v.low, v.high) if v.is_range else list(v.choices)}"
+                 f"{v.name} {f'[{v.low:g}, {v.high:g}]' if v.is_range else list(v.choices)}"
                  for v in study.variables),
              "  scenarios: " + ", ".join(f"{k} ({s['kind']})" for k, s in study.scenarios.items()),
              "  metrics: " + ", ".join(f"{m.column} = {m.scenario}.{m.metric} [{m.unit}]"

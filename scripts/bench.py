@@ -80,6 +80,15 @@ def main():
         print(f"  {width}x{height}: {fps:6.1f} frames/s (0.5 s of simulation between frames)")
     print(f"  {backend_message()}")
 
+    print("\ndesign study (200 Latin-hypercube designs of studies/design_space.yaml)")
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from bench_study import bench_designs_per_minute
+
+    bench_designs_per_minute()
+
 
 if __name__ == "__main__":
     main()

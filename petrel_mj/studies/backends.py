@@ -180,6 +180,7 @@ class LocalBackend:
 
     def run(self, items):
         from concurrent.futures import FIRST_COMPLETED, wait
+        from concurrent.futures.process import BrokenProcessPool
 
         items = iter(items)
         pending = {}
@@ -198,7 +199,14 @@ class LocalBackend:
             done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
             for fut in sorted(done, key=lambda f: pending[f][0]):
                 design_id, values = pending.pop(fut)
-                yield design_id, values, fut.result()
+                try:
+                    result = fut.result()
+                except BrokenProcessPool:
+                    from petrel_mj.studies.spec import StudyError
+
+                    raise StudyError(f"a worker process died while evaluating design {design_id} (or one "
+                                     "beside it); the finished designs are stored: rerun with --resume") from None
+                yield design_id, values, result
             fill()
 
     def __exit__(self, *exc):
@@ -221,7 +229,7 @@ class RayBackend:
         except ImportError:
             from petrel_mj.studies.spec import StudyError
 
-            raise StudyError("the ray backend needs Ray: pip install 'ray[default]'") from None
+            raise StudyError("the ray backend needs Ray: pip install ray") from None
         self.workers = workers
         self.address = address
         self._owns = False
@@ -233,8 +241,8 @@ class RayBackend:
         import ray
 
         if not ray.is_initialized():
-            kwargs = dict(include_dashboard=False, log_to_driver=False, logging_level="ERROR",
-                          runtime_env={"env_vars": THREAD_ENV})
+            kwargs = {"include_dashboard": False, "log_to_driver": False, "logging_level": "ERROR",
+                      "runtime_env": {"env_vars": THREAD_ENV}}
             if self.address:
                 ray.init(address=self.address, **kwargs)
             else:
@@ -264,7 +272,14 @@ class RayBackend:
             ready, _ = ray.wait(list(pending), num_returns=1)
             for ref in ready:
                 design_id, values = pending.pop(ref)
-                yield design_id, values, ray.get(ref)
+                try:
+                    result = ray.get(ref)
+                except ray.exceptions.RayError as exc:
+                    from petrel_mj.studies.spec import StudyError
+
+                    raise StudyError(f"Ray could not evaluate design {design_id} ({type(exc).__name__}); "
+                                     "the finished designs are stored: rerun with --resume") from None
+                yield design_id, values, result
             fill()
 
     def __exit__(self, *exc):

@@ -63,7 +63,8 @@ from __future__ import annotations
 import dataclasses
 import math
 import warnings
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
@@ -403,7 +404,8 @@ def glide_at_pitch(params, pitch: float, delta_b: float):
         d = model.derivative(0.0, y)
         return np.array([d[6], d[7], d[11]])
 
-    x0 = np.array([eq12_dlp(params, pitch, delta_b), speed * math.cos(alpha), -speed * math.sin(alpha)])
+    # from dlp = 0, not from eq. (12)'s answer: the full model is solved on its own
+    x0 = np.array([0.0, speed * math.cos(alpha), -speed * math.sin(alpha)])
     sol = least_squares(residual, x0, xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=4000)
     y, dlp = state(sol.x)
     model = ReferenceModel(params, {"dB": delta_b, "dlp": float(dlp)}, check=False)
@@ -438,23 +440,33 @@ def _solve_glide_leg(params, settings, flip: bool):
         sol = glide_controls(params, s * math.radians(settings["path_angle_deg"]), settings["speed"])
         d_b, dlp, u, v, res, theta = sol["dB"], sol["dlp"], sol["u"], sol["v"], sol["residual"], sol["theta"]
     if not res < RESIDUAL_TOL:
-        raise ScenarioFailed(f"glide solver did not converge (residual {res:.3g})")
+        what = (f"pitch {settings['pitch_deg']:g} deg with dB = {settings['dB']:g} N"
+                if settings.get("pitch_deg") is not None else
+                f"path angle {settings['path_angle_deg']:g} deg at {settings['speed']:g} m/s")
+        raise ScenarioFailed(f"no steady glide at {what}{' (climb leg)' if flip else ''} "
+                             f"(solver residual {res:.3g})")
     controls = {"dB": float(d_b), "dlp": float(dlp)}
     feasible = _in_table(params, "dB", d_b) and _in_table(params, "dlp", dlp)
     return controls, _glide_steady(params, controls, u, v, theta), feasible
 
 
 # --------------------------------------------------------------------------- scenarios
-def run_trim(params, settings, power, seed):
+TRIM_TOL = 1e-10
+
+
+def steady_state(params, controls):
+    """:func:`petrel_mj.equilibrium.trim`, its failures as :class:`ScenarioFailed`."""
     from petrel_mj.equilibrium import TrimError, trim
-    from petrel_mj.errors import ControlError
+    from petrel_mj.errors import PetrelError
 
     try:
-        state = trim(params, settings["controls"])
-    except TrimError as exc:
+        return trim(params, controls, tol=TRIM_TOL)
+    except (TrimError, PetrelError) as exc:
         raise ScenarioFailed(str(exc)) from None
-    except ControlError as exc:
-        raise ScenarioFailed(str(exc)) from None
+
+
+def run_trim(params, settings, power, seed):
+    state = steady_state(params, settings["controls"])
     return steady_metrics(params, _steady_from_trim(state), power)
 
 
@@ -508,7 +520,8 @@ def run_simulate(params, settings, power, seed):
 
 def run_experiment(params, settings, power, seed):
     from petrel_mj.errors import PetrelError
-    from petrel_mj.experiments import EXPERIMENTS, run_experiment as run
+    from petrel_mj.experiments import EXPERIMENTS
+    from petrel_mj.experiments import run_experiment as run
 
     name = settings["name"]
     try:

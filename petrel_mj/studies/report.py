@@ -22,11 +22,12 @@ def _finite(x) -> bool:
 
 
 def pareto_mask(records: list[dict], objectives) -> list[bool]:
-    """Non-dominated designs under ``objectives`` ((column, minimize|maximize), ...)."""
+    """Non-dominated designs under ``objectives`` ((column, minimize|maximize), ...), among
+    the designs whose objective values are all finite."""
     pts, idx = [], []
     for i, r in enumerate(records):
         vals = [r.get(c) for c, _d in objectives]
-        if r.get("status") == "ok" and all(_finite(v) for v in vals):
+        if all(_finite(v) for v in vals):
             pts.append([v if d == "minimize" else -v for v, (_c, d) in zip(vals, objectives)])
             idx.append(i)
     mask = [False] * len(records)
@@ -40,6 +41,12 @@ def pareto_mask(records: list[dict], objectives) -> list[bool]:
     return mask
 
 
+def _constant(values, rel=1e-9) -> bool:
+    """All equal up to rounding noise (a metric the variables do not move)."""
+    lo, hi = min(values), max(values)
+    return hi - lo <= rel * max(abs(lo), abs(hi), 1e-300)
+
+
 def sensitivities(study: Study, records: list[dict]) -> dict:
     """{metric: {variable: Spearman rho or nan}}."""
     from scipy.stats import spearmanr
@@ -48,11 +55,10 @@ def sensitivities(study: Study, records: list[dict]) -> dict:
     for m in study.metric_columns:
         row = {}
         for v in study.variables:
-            pairs = [(r[v.name], r[m]) for r in records
-                     if _finite(r[m]) and _finite(r[v.name]) and r["status"] == "ok"]
+            pairs = [(r[v.name], r[m]) for r in records if _finite(r[m]) and _finite(r[v.name])]
             xs = [p[0] for p in pairs]
             ys = [p[1] for p in pairs]
-            if len(pairs) < 3 or len(set(xs)) < 2 or len(set(ys)) < 2:
+            if len(pairs) < 3 or _constant(xs) or _constant(ys):
                 row[v.name] = math.nan
             else:
                 row[v.name] = float(spearmanr(xs, ys).statistic)
@@ -250,8 +256,8 @@ def summary_markdown(study, records, sens, analysis_md, images, csv_name) -> str
         out += [study.description, ""]
     out += [f"- study file: `{src}`; reproduce with `petrel-mj study {src}`",
             f"- designs: {len(records)} ({len(ok)} ok, {len(failed)} failed), sampler: {sampler}",
-            f"- results: `{csv_name}` (one row per design; floats written so that they read back "
-            f"exactly); content hash `{study.hash[:16]}`", ""]
+            (f"- results: `{csv_name}` (one row per design; floats written so that they read back "
+            f"exactly); content hash `{study.hash[:16]}`"), ""]
     if analysis_md:
         out += ["## Findings", "", analysis_md.strip(), ""]
     out += ["## Design variables", ""]
@@ -271,7 +277,7 @@ def summary_markdown(study, records, sens, analysis_md, images, csv_name) -> str
     out += ["## Metrics", ""]
     rows = []
     for m in study.metrics:
-        vals = [r[m.column] for r in ok if _finite(r[m.column])]
+        vals = [r[m.column] for r in records if _finite(r[m.column])]
         rows.append((f"`{m.column}`", f"{m.scenario}.{m.metric}", m.unit,
                      min(vals) if vals else None, float(np.median(vals)) if vals else None,
                      max(vals) if vals else None))

@@ -14,8 +14,8 @@ import json
 import math
 import numbers
 import re
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
 
 import yaml
 
@@ -220,7 +220,7 @@ class Study:
     def design_content(self) -> dict:
         """What determines the results: hashed, and stored with the results."""
         return {"format": FORMAT_VERSION, "vehicle": self.vehicle_raw, "seed": self.seed,
-                "variables": [v.as_json() for v in self.variables],
+                "design": [v.as_json() for v in self.variables],
                 "scenarios": self.scenarios,
                 "metrics": [[m.column, m.scenario, m.metric] for m in self.metrics],
                 "sampler": self.sampler.as_json(), "power": self.power}
@@ -451,7 +451,6 @@ class _Validator:
         raise AssertionError(typ)
 
     def controls(self, where, value, label):
-        from petrel_mj.params import CONTROL_NAMES
 
         value = self.mapping(where, value if value is not None else {}, label)
         out = {}
@@ -515,8 +514,9 @@ class _Validator:
                 seen[t.text] = name
                 targets.append(t)
             var = self.domain(w, name, spec, tuple(targets))
+            dw = w + (next(k for k in ("range", "values", "choices") if k in spec),)
             for t in targets:
-                self.check_values(w, var, t)
+                self.check_values(dw, var, t)
             out.append(var)
         self._check_conflicts(out)
         return out
@@ -692,7 +692,7 @@ class _Validator:
             raise self.err(where, "metrics must be a list or a mapping")
         if not items:
             raise self.err(where, "metrics must name at least one metric")
-        out, columns = [], set(v.name for v in variables)
+        out, columns = [], {v.name for v in variables}
         for w, col, spec in items:
             if isinstance(spec, str):
                 scen, sep, metric = spec.rpartition(".")
@@ -785,12 +785,12 @@ class _Validator:
             if total > MAX_DESIGNS:
                 raise self.err(where, f"the grid has {total} designs, more than {MAX_DESIGNS}")
             return Sampler("grid", s_seed, levels=levels)
-        for v in variables:
-            if v.levels is not None and kind != "grid":
-                raise self.err(("design", v.name, "levels"), f"levels apply to the grid sampler only "
-                               f"(this study uses {kind})")
         if kind in ("lhs", "sobol", "halton"):
             return Sampler(kind, s_seed, samples=count("samples", 1, True))
+        try:
+            import optuna  # noqa: F401
+        except ImportError:
+            raise self.err(where + ("kind",), "the optuna sampler needs optuna: pip install optuna") from None
         trials = count("trials", 1, True)
         population = count("population", 2, False, 20)
         batch = count("batch", 1, False, population)

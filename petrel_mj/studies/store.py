@@ -51,7 +51,7 @@ class Store:
             return
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._lock = open(self.path.with_name(self.path.name + ".lock"), "w")
+            self._lock = open(self.path.with_name(self.path.name + ".lock"), "w")  # noqa: SIM115 - held
         except OSError as exc:
             raise StudyError(f"cannot write the store {self.path}: {exc.strerror or exc}",
                              study.source) from None

@@ -1,0 +1,419 @@
+"""The study runner: validation with line numbers, samplers, store, resume after SIGKILL,
+local against Ray, optuna, the power model and the report."""
+from __future__ import annotations
+
+import csv
+import math
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from petrel_mj.studies import metrics as M
+from petrel_mj.studies.samplers import design_sequence
+from petrel_mj.studies.spec import StudyError, load_study
+from petrel_mj.study import main, run_study
+
+REPO = Path(__file__).resolve().parents[1]
+STUDIES = REPO / "studies"
+
+# Fast trim-based study: 200 Latin-hypercube designs (well under a minute on 2 cores).
+LHS200 = """\
+name: lhs200
+design:
+  coefficients.Ya: {range: [4.0, 11.0]}
+  coefficients.X0: {range: [-0.5, -0.2]}
+  geometry.l_b: {range: [0.0, 1.3]}
+scenarios:
+  dive: {glide: {pitch_deg: -30.0, dB: -4.905}}
+  helix: {trim: {controls: {dB: -4.905, dlp: 0.0, delta_v: 0.7}}}
+metrics:
+  speed: dive.glide_speed
+  travel: dive.pitch_mass_travel
+  energy: dive.energy_per_km
+  diameter: helix.turning_diameter
+sampler: {kind: lhs, samples: 200, seed: 3}
+objectives: {energy: minimize, diameter: minimize}
+power: {hotel_W: 1.0, propeller_efficiency: 0.3, pump_efficiency: 0.4, depth_m: 50.0}
+"""
+
+SMALL = """\
+name: small
+design:
+  geometry.l_b: {range: [1.2, 1.4], levels: 3}
+  rudder:
+    set: [scenarios.turn.controls.delta_v]
+    values: [0.3, 0.7]
+scenarios:
+  turn: {trim: {controls: {dB: 7.0, dlp: 0.1, delta_v: 0.7}}}
+  dive: {eq12: {pitch_deg: -30.0, dB: -4.905}}
+metrics:
+  diameter: turn.turning_diameter
+  effort: turn.steering_effort
+  travel: dive.pitch_mass_travel
+sampler: {kind: grid}
+"""
+
+
+def write(tmp_path, text, name="study.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def table(db) -> list[tuple]:
+    con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
+    try:
+        return con.execute("SELECT * FROM designs ORDER BY design_id").fetchall()
+    finally:
+        con.close()
+
+
+def same_rows(a, b) -> bool:
+    """Row equality where NaN (stored as NULL) and inf compare as themselves."""
+    return len(a) == len(b) and all(x == y for x, y in zip(a, b))
+
+
+# ----------------------------------------------------------------------------- validation
+BAD = [
+    # (replace this line of SMALL, with this, expected line, words in the message)
+    ("  geometry.l_b: {range: [1.2, 1.4], levels: 3}", "  geometry.lb: {range: [1.2, 1.4], levels: 3}",
+     3, ["unknown parameter path 'geometry.lb'", "l_b"]),
+    ("  geometry.l_b: {range: [1.2, 1.4], levels: 3}", "  wings.Ya: {range: [4, 11], levels: 3}",
+     3, ["unknown parameter path 'wings.Ya'"]),
+    ("  geometry.l_b: {range: [1.2, 1.4], levels: 3}", "  geometry.l_b: {range: [1.3, 1.3], levels: 3}",
+     3, ["empty range"]),
+    ("  geometry.l_b: {range: [1.2, 1.4], levels: 3}", "  geometry.l_b: {values: []}",
+     3, ["empty values"]),
+    ("  geometry.l_b: {range: [1.2, 1.4], levels: 3}", "  roll_mass.J: {range: [0.1, 0.2], levels: 3}",
+     3, ["not a scalar parameter"]),
+    ("  geometry.l_b: {range: [1.2, 1.4], levels: 3}", "  roll_mass.m: {range: [-1.0, 2.0], levels: 3}",
+     3, ["not valid for 'roll_mass.m'", "must be > 0"]),
+    ("    set: [scenarios.turn.controls.delta_v]", "    set: [scenarios.trun.controls.delta_v]",
+     5, ["unknown scenario 'trun'"]),
+    ("    values: [0.3, 0.7]", "    values: [0.3, 0.9]", 6, ["outside its Table I range"]),
+    ("  diameter: turn.turning_diameter", "  diameter: turn.turning_radius", 11,
+     ["unknown metric 'turning_radius'", "turning_diameter"]),
+    ("  diameter: turn.turning_diameter", "  diameter: turn.settling_time", 11,
+     ["not available from scenario 'turn'"]),
+    ("  diameter: turn.turning_diameter", "  diameter: spin.turning_diameter", 11,
+     ["unknown scenario 'spin'"]),
+    ("  diameter: turn.turning_diameter", "  diameter: turn.energy_per_km", 11, ["needs a power"]),
+    ("  dive: {eq12: {pitch_deg: -30.0, dB: -4.905}}", "  dive: {experiment: helix-rudderr}", 9,
+     ["unknown experiment 'helix-rudderr'", "helix-rudder"]),
+    ("  dive: {eq12: {pitch_deg: -30.0, dB: -4.905}}", "  dive: {task: turning_circel}", 9,
+     ["unknown task 'turning_circel'", "turning_circle"]),
+    ("  dive: {eq12: {pitch_deg: -30.0, dB: -4.905}}", "  dive: {simulation: {duration: 5}}", 9,
+     ["needs exactly one kind key"]),
+    ("  turn: {trim: {controls: {dB: 7.0, dlp: 0.1, delta_v: 0.7}}}",
+     "  turn: {trim: {controls: {dB: 7.0, dlp: 0.1, rudder: 0.7}}}", 8, ["unknown control 'rudder'"]),
+    ("sampler: {kind: grid}", "sampler: {kind: montecarlo}", 14, ["unknown sampler 'montecarlo'"]),
+    ("sampler: {kind: grid}", "sampler: {kind: lhs, samples: 0}", 14, ["bad number of samples"]),
+    ("sampler: {kind: grid}", "sampler: {kind: lhs, samples: ten}", 14, ["bad number of samples"]),
+    ("sampler: {kind: grid}", "sampler: {kind: lhs}", 14, ["needs 'samples'"]),
+    ("sampler: {kind: grid}", "sampler: {kind: optuna, trials: 10}", 14, ["needs objectives"]),
+    ("sampler: {kind: grid}", "sampler: {kind: grid}\nsamplr: {kind: lhs}", 15,
+     ["unknown key 'samplr'", "sampler"]),
+    ("  effort: turn.steering_effort", "  diameter: turn.steering_effort", 12, ["duplicate key"]),
+    ("  effort: turn.steering_effort", "  effort: [turn.steering_effort", 13, ["not valid YAML"]),
+]
+
+
+@pytest.mark.parametrize("old,new,line,words", BAD, ids=[b[3][0][:40] for b in BAD])
+def test_bad_study_file_is_refused_with_its_line(tmp_path, old, new, line, words):
+    assert old in SMALL
+    path = write(tmp_path, SMALL.replace(old, new))
+    with pytest.raises(StudyError) as info:
+        load_study(path)
+    err = info.value
+    assert err.line == line, str(err)
+    assert f"line {line}:" in str(err) and str(path) in str(err)
+    for word in words:
+        assert word in str(err)
+
+
+def test_refused_before_any_simulation(tmp_path, monkeypatch):
+    calls = []
+    monkeypatch.setattr(M, "RUNNERS", {k: (lambda *a, **k2: calls.append(a)) for k in M.RUNNERS})
+    path = write(tmp_path, SMALL.replace("turn.turning_diameter", "turn.no_such_metric"))
+    with pytest.raises(StudyError, match="line 11"):
+        run_study(path, backend="serial", output=tmp_path / "out" / "s.sqlite")
+    assert not calls and not (tmp_path / "out").exists()
+    # the command line: one error line naming file and line, exit 2
+    assert main([str(path), "--backend", "serial"]) == 2
+
+
+def test_pitch_step_task_refuses_a_lift_variable(tmp_path):
+    text = SMALL.replace("  geometry.l_b: {range: [1.2, 1.4], levels: 3}",
+                         "  coefficients.Ya: {range: [4.0, 11.0], levels: 3}")
+    text = text.replace("  dive: {eq12: {pitch_deg: -30.0, dB: -4.905}}", "  dive: {task: pitch_step}")
+    text = text.replace("  travel: dive.pitch_mass_travel", "  travel: dive.pitch_overshoot")
+    with pytest.raises(StudyError, match=r"line 3: .*'wings'"):
+        load_study(write(tmp_path, text))
+
+
+def test_shipped_studies_are_valid():
+    files = sorted(STUDIES.glob("*.yaml"))
+    assert {f.stem for f in files} >= {"bladder_position", "wings", "steering", "design_space"}
+    try:
+        import optuna  # noqa: F401
+    except ImportError:
+        files = [f for f in files if "kind: optuna" not in f.read_text()]
+    for f in files:
+        study = load_study(f)
+        assert study.name == f.stem
+
+
+# ------------------------------------------------------------------------------ samplers
+def test_grid_order_and_linked_variable(tmp_path):
+    study = load_study(write(tmp_path, SMALL))
+    designs = design_sequence(study)
+    assert [(d["geometry.l_b"], d["rudder"]) for d in designs] == [
+        (1.2, 0.3), (1.2, 0.7), (1.3, 0.3), (1.3, 0.7), (1.4, 0.3), (1.4, 0.7)]
+
+
+def test_lhs_is_reproducible_and_stratified(tmp_path):
+    study = load_study(write(tmp_path, LHS200))
+    a, b = design_sequence(study), design_sequence(load_study(write(tmp_path, LHS200, "copy.yaml")))
+    assert a == b and len(a) == 200
+    x = np.array([d["geometry.l_b"] for d in a])
+    assert x.min() >= 0.0 and x.max() <= 1.3
+    strata = np.floor(x / 1.3 * 200).astype(int)
+    assert sorted(strata) == list(range(200))  # one sample in each of the 200 strata
+    other = design_sequence(load_study(write(tmp_path, LHS200.replace("seed: 3", "seed: 4"), "o.yaml")))
+    assert other != a
+
+
+# --------------------------------------------------------------------- run, store, CSV
+def test_small_grid_study_runs(tmp_path):
+    db = tmp_path / "out" / "small.sqlite"
+    summary = run_study(write(tmp_path, SMALL), backend="local", workers=2, output=db, report=False)
+    assert summary["designs"] == summary["new"] == 6 and summary["failed"] == 0
+    rows = table(db)
+    assert [r[0] for r in rows] == list(range(6))
+    with open(db.with_suffix(".csv")) as handle:
+        got = list(csv.DictReader(handle))
+    assert len(got) == 6
+    # floats in the CSV read back exactly; the rudder turns tighter at 0.7 rad than at 0.3
+    assert [float(r["diameter"]) for r in got] == [r[5] for r in rows]
+    d = {(float(r["geometry.l_b"]), float(r["rudder"])): float(r["diameter"]) for r in got}
+    assert d[(1.3, 0.7)] < d[(1.3, 0.3)]
+    assert d[(1.3, 0.7)] == pytest.approx(12.1, abs=0.1)  # Fig. 6 controls: MODEL_NOTES 6
+    assert float(got[1]["effort"]) == pytest.approx(0.7 / (math.pi / 4))
+
+
+def test_store_refuses_reuse_and_changed_file(tmp_path):
+    path = write(tmp_path, SMALL)
+    db = tmp_path / "s.sqlite"
+    run_study(path, backend="serial", output=db, report=False)
+    with pytest.raises(StudyError, match="--resume"):
+        run_study(path, backend="serial", output=db, report=False)
+    again = run_study(path, backend="serial", output=db, resume=True, report=False)
+    assert again["new"] == 0 and again["designs"] == 6
+    changed = write(tmp_path, SMALL.replace("values: [0.3, 0.7]", "values: [0.3, 0.6]"), "changed.yaml")
+    with pytest.raises(StudyError, match="different version of this study .*design"):
+        run_study(changed, backend="serial", output=db, resume=True, report=False)
+    # report-only changes (plots) keep the hash
+    plots = write(tmp_path, SMALL + "report: {plots: []}\n", "plots.yaml")
+    assert load_study(path).hash == load_study(plots).hash
+
+
+def _count(db) -> int:
+    try:
+        con = sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=0.05)
+        try:
+            return con.execute("SELECT COUNT(*) FROM designs").fetchone()[0]
+        finally:
+            con.close()
+    except sqlite3.Error:
+        return 0
+
+
+def test_200_designs_killed_and_resumed_equal_an_uninterrupted_run(tmp_path):
+    path = write(tmp_path, LHS200)
+    full = tmp_path / "full" / "lhs200.sqlite"
+    t0 = time.perf_counter()
+    summary = run_study(path, backend="local", workers=2, output=full, report=False)
+    assert summary["designs"] == 200 and summary["failed"] == 0
+    assert time.perf_counter() - t0 < 60
+    killed = tmp_path / "killed" / "lhs200.sqlite"
+    cmd = [sys.executable, "-m", "petrel_mj.study", str(path), "--workers", "2", "--output",
+           str(killed), "--no-report"]
+    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, cwd=tmp_path)
+    deadline = time.monotonic() + 60
+    while _count(killed) < 40 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    os.killpg(proc.pid, signal.SIGKILL)  # the runner and its worker processes
+    proc.wait()
+    n = _count(killed)
+    assert 0 < n < 200, f"kill came too late or too early ({n} rows)"
+    resumed = run_study(path, backend="local", workers=2, output=killed, resume=True, report=False)
+    assert resumed["new"] == 200 - n and resumed["designs"] == 200
+    a, b = table(full), table(killed)
+    assert len(b) == 200 and len({r[0] for r in b}) == 200
+    assert same_rows(a, b)
+    assert full.with_suffix(".csv").read_bytes() == killed.with_suffix(".csv").read_bytes()
+
+
+def test_ray_backend_equals_local(tmp_path):
+    ray = pytest.importorskip("ray")
+    path = write(tmp_path, SMALL)
+    local = tmp_path / "local.sqlite"
+    run_study(path, backend="local", workers=2, output=local, report=False)
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level="ERROR")
+    try:
+        summary = run_study(path, backend="ray", output=tmp_path / "ray.sqlite", report=False)
+    finally:
+        ray.shutdown()
+    assert summary["backend"] == "ray" and summary["new"] == 6
+    assert same_rows(table(local), table(tmp_path / "ray.sqlite"))
+
+
+OPTUNA = LHS200.replace("sampler: {kind: lhs, samples: 200, seed: 3}",
+                        "sampler: {kind: optuna, trials: 24, population: 8, batch: 8, seed: 5,\n"
+                        "          objectives: {energy: minimize, diameter: minimize}}")
+
+
+def test_optuna_pareto_front_and_replayed_resume(tmp_path):
+    pytest.importorskip("optuna")
+    path = write(tmp_path, OPTUNA)
+    db = tmp_path / "opt.sqlite"
+    summary = run_study(path, backend="serial", output=db, report=False)
+    assert summary["designs"] == 24
+    with open(db.with_suffix(".csv")) as handle:
+        rows = list(csv.DictReader(handle))
+    front = [r for r in rows if r["pareto"] == "1"]
+    assert 1 <= len(front) < 24
+    for f in front:  # nobody dominates a front member
+        fe, fd = float(f["energy"]), float(f["diameter"])
+        assert not any(float(r["energy"]) <= fe and float(r["diameter"]) <= fd
+                       and (float(r["energy"]) < fe or float(r["diameter"]) < fd) for r in rows)
+    # a run stopped after 13 designs (mid-batch) resumes to the same trials and values
+    part = tmp_path / "part.sqlite"
+    part.write_bytes(db.read_bytes())
+    con = sqlite3.connect(part)
+    con.execute("DELETE FROM designs WHERE design_id >= 13")
+    con.commit()
+    con.close()
+    again = run_study(path, backend="local", workers=2, output=part, resume=True, report=False)
+    assert again["new"] == 11
+    assert same_rows(table(db), table(part))
+
+
+# ------------------------------------------------------------------------- physics parts
+def test_eq12_inverse_and_full_model_glide(params):
+    from petrel_mj.equilibrium import eq12_glide_pitch, trim
+
+    dlp = M.eq12_dlp(params, math.radians(-30), -4.905)
+    assert eq12_glide_pitch(params, -4.905, dlp) == pytest.approx(math.radians(-30), abs=1e-12)
+    dlp_model, u, _v, res = M.glide_at_pitch(params, math.radians(-30), -4.905)
+    assert res < 1e-8
+    state = trim(params, {"dB": -4.905, "dlp": dlp_model})
+    assert state.theta == pytest.approx(math.radians(-30), abs=1e-8)
+    assert state.nu[0] == pytest.approx(u, rel=1e-8)
+
+
+def test_energy_model_by_hand(params):
+    power = {"hotel_W": 2.0, "propeller_efficiency": 0.5, "pump_efficiency": 0.25, "depth_m": 100.0,
+             "pitch_energy_J_per_m": 0.0}
+    # glide: +-5 N, 0.3 m/s horizontal, 0.1 m/s vertical, both legs
+    legs = [(-5.0, 0.3, -0.1), (5.0, 0.3, 0.1)]
+    e_cycle = 10.0 * 100.0 / 0.25 + 2.0 * 2000.0  # pump J + hotel J over 2 x 1000 s
+    assert M.glide_energy_wh_per_km(power, legs) == pytest.approx(e_cycle / 600.0 * 1000 / 3600)
+    deeper = dict(power, depth_m=400.0)
+    assert M.glide_energy_wh_per_km(deeper, legs) == pytest.approx(M.glide_energy_wh_per_km(power, legs))
+    # thrust: (hotel + T V / eta) / V
+    n, c = 10.0, params.coefficients
+    thrust = c["Xn"] * params.rho * n * n * params.D ** 4
+    expected = (2.0 + thrust * 1.0 / 0.5) / 1.0 * 1000 / 3600
+    assert M.thrust_energy_wh_per_km(power, params, n, 1.0, 1.0) == pytest.approx(expected)
+
+
+def test_pitch_response_of_a_known_signal():
+    t = np.arange(0, 100.2, 0.2)
+    theta = 0.2 * (1 - np.exp(-t / 5) * np.cos(t))  # overshoots, settles
+    rows = np.zeros((len(t), 13))
+    rows[:, 0], rows[:, 5] = t, theta
+    r = M.pitch_response(rows, 0.02)
+    peak = theta.max()
+    assert r["pitch_overshoot"] == pytest.approx(100 * (peak - 0.2) / 0.2, rel=1e-3)
+    # |e^{-t/5} cos t| < 0.02 for good after about t = 5 ln 50 = 19.6 s
+    assert 15 < r["settling_time"] < 20
+    assert r["pitch_reached"] == pytest.approx(math.degrees(0.2), rel=1e-6)
+
+
+def test_simulate_experiment_and_task_scenarios(tmp_path):
+    text = """\
+    name: runs
+    design:
+      coefficients.Ya: {values: [4.0, 11.0]}
+    scenarios:
+      step: {simulate: {controls: {n: 13.333333333333334, delta_h: 0.1}, duration: 60}}
+      fig6: {experiment: helix-rudder, duration: 200}
+      pool: {task: turning_circle, seconds: 20}
+    metrics:
+      overshoot: step.pitch_overshoot
+      settling: step.settling_time
+      gain: step.pitch_per_elevator
+      diameter: fig6.turning_diameter
+      pool_d: pool.turning_diameter
+      score: pool.score
+    sampler: {kind: grid}
+    """
+    db = tmp_path / "runs.sqlite"
+    run_study(write(tmp_path, text), backend="serial", output=db, report=False)
+    rows = {r[3]: r for r in table(db)}
+    assert all(r[1] == "ok" for r in rows.values()), rows
+    # Fig. 4: the wings remove the overshoot and raise the pitch per elevator angle
+    assert rows[4.0][4] > 5.0 and rows[11.0][4] < 1.0
+    assert rows[11.0][6] > rows[4.0][6]
+    assert 0 <= rows[4.0][9] <= 1  # a score
+
+
+def test_cli_dry_run_and_report(tmp_path, capsys):
+    path = write(tmp_path, SMALL + textwrap.dedent("""\
+        objectives: {diameter: minimize, effort: minimize}
+        report:
+          plots:
+            - {kind: line, x: geometry.l_b, y: diameter, group: rudder}
+            - {kind: pareto, x: effort, y: diameter}
+            - {kind: sensitivity}
+        """))
+    assert main([str(path), "--dry-run"]) == 0
+    assert "designs: 6 (grid sampler)" in capsys.readouterr().out
+    assert main([str(path), "--backend", "serial", "--output", str(tmp_path / "o" / "small.sqlite")]) == 0
+    out = tmp_path / "o"
+    names = {p.name for p in out.iterdir()}
+    assert {"small.csv", "summary.md", "sensitivity.png", "pareto_diameter_vs_effort.png",
+            "line_diameter_vs_geometry_l_b.png"} <= names
+    summary = (out / "summary.md").read_text()
+    assert "## Pareto front" in summary and "6 ok" in summary
+
+
+def test_a_second_runner_is_kept_off_the_store(tmp_path):
+    from petrel_mj.studies.store import Store
+
+    path = write(tmp_path, SMALL)
+    db = tmp_path / "s.sqlite"
+    with Store(db, load_study(path)), pytest.raises(StudyError, match="another run is using"):
+        run_study(path, backend="serial", output=db, resume=True, report=False)
+
+
+def test_linked_variable_with_factors(tmp_path):
+    text = SMALL.replace("    set: [scenarios.turn.controls.delta_v]\n    values: [0.3, 0.7]",
+                         "    set: {scenarios.turn.controls.delta_v: 0.5}\n    values: [0.6, 1.4]")
+    db = tmp_path / "f.sqlite"
+    run_study(write(tmp_path, text), backend="serial", output=db, report=False)
+    effort = [r[6] for r in table(db)]  # steering_effort = delta_v / (pi / 4)
+    assert effort[:2] == pytest.approx([0.3 / (math.pi / 4), 0.7 / (math.pi / 4)])
+    too_far = text.replace("values: [0.6, 1.4]", "values: [0.6, 1.8]")
+    with pytest.raises(StudyError, match="line 6: .*outside its Table I range"):
+        load_study(write(tmp_path, too_far, "far.yaml"))
