@@ -47,11 +47,14 @@ def main():
     print(f"{'integrator':<14}{'dt (s)':>8}{'bare steps/s':>16}{'coupled steps/s':>18}{'ratio':>8}")
     for integrator, dt in (("implicitfast", 0.02), ("rk4", 0.02)):
         sim = Simulation(params, timestep=dt, integrator=integrator)
-        hook.uninstall()
-        bare = steps_per_second(sim, args.steps, args.repeats)
-        hook.install()
-        coupled = steps_per_second(sim, args.steps, args.repeats)
-        print(f"{integrator:<14}{dt:>8g}{bare:>16,.0f}{coupled:>18,.0f}{coupled / bare:>8.2f}")
+        bare, coupled = [], []
+        for _ in range(args.repeats):  # interleaved, so that machine noise hits both alike
+            hook.uninstall()
+            bare.append(steps_per_second(sim, args.steps, 1))
+            hook.install()
+            coupled.append(steps_per_second(sim, args.steps, 1))
+        b, c = statistics.median(bare), statistics.median(coupled)
+        print(f"{integrator:<14}{dt:>8g}{b:>16,.0f}{c:>18,.0f}{c / b:>8.2f}")
 
     print(f"\nroll-mass helix (Fig. 5), {HELIX.duration:g} s simulated, 1 s samples")
     for engine in ("mujoco", "reference"):
