@@ -141,3 +141,28 @@ def test_mode_table_fins_need_speed(params):
     assert thrust["f_w"] / glide["f_w"] == pytest.approx(ratio, rel=0.05)
     assert thrust["f_q"] / glide["f_q"] == pytest.approx(ratio, rel=0.05)
     assert glide["f_p"] == pytest.approx(thrust["f_p"], rel=0.1)  # roll mass: weight, not speed
+
+
+def test_report_names_the_eq11_gap_and_its_cause(params):
+    from petrel_mj.report import equilibrium_sections
+
+    _rows, sim, _paper = run_experiment("helix-rudder")
+    trim_section, maneuver_section = equilibrium_sections({"helix-rudder": sim})
+    note = trim_section["note"]
+    gap = eq.eq11_gap(params, eq.trim(params, EXPERIMENTS["helix-rudder"].controls))
+    assert f"{gap['speed_gap_percent']:+.1f} %" in note  # by how much: +16.0 %
+    assert "Coriolis" in note and "eq. (10) drops" in note  # and which term
+    assert len(maneuver_section["rows"]) == 6
+
+
+def test_indices_along_a_trajectory(params):
+    from petrel_mj.maneuver import along
+
+    controls = {"dB": -5.0, "dlp": 0.05}
+    rows = simulate(params, controls, 300.0, sample=5.0)
+    f = along(params, rows, controls)
+    assert f.shape == (len(rows), 6) and np.all(np.isfinite(f))
+    # from rest, level: the heavy bladder pushes down (heave) and pitches the nose down
+    assert f[0, 1] == pytest.approx(-5.0 / (params.mass + params.added["l22"]), rel=1e-9)
+    assert f[0, 5] < 0
+    assert np.abs(f[-1]).max() < 1e-4  # settled into the straight glide: balanced
