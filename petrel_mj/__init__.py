@@ -1,5 +1,4 @@
 """petrel-mj: the PETREL hybrid-driven underwater glider in MuJoCo."""
-import os as _os
 import platform as _platform
 import sys as _sys
 

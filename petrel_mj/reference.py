@@ -21,7 +21,6 @@ from scipy.integrate import solve_ivp
 from hydro.forces import hydro_wrench, munk_wrench
 from petrel_mj import frames
 from petrel_mj.params import CONTROL_NAMES, VehicleParams, control_vector, load
-from petrel_mj.sim import STATE_COLUMNS
 
 
 def _parallel(mass, r):
@@ -147,5 +146,3 @@ class ReferenceModel:
             raise RuntimeError(f"reference solver failed: {sol.message}")
         return np.column_stack([sol.t, sol.y.T])
 
-
-assert len(STATE_COLUMNS) == 13

@@ -8,12 +8,10 @@ from __future__ import annotations
 
 import datetime
 import html
-import math
 import os
 from pathlib import Path
 
 import mujoco
-import numpy as np
 
 from petrel_mj import __version__
 
@@ -290,6 +288,3 @@ def write_report(directory, *, scale: float = 1.0, videos: bool = True, video_si
     _write(directory / "report.html", _html(blocks))
     return directory / "report.md"
 
-
-def is_finite_number(x) -> bool:
-    return isinstance(x, (int, float, np.floating)) and math.isfinite(x)
