@@ -241,9 +241,27 @@ def build_model(params: VehicleParams, **kwargs) -> mujoco.MjModel:
 
 
 def write_xml(params: VehicleParams, path: str | Path, **kwargs) -> Path:
-    """Write the compiled vehicle (scene, parameters and hook block) as one MJCF file."""
+    """Write the compiled vehicle (scene, parameters and hook block) as one MJCF file.
+
+    MuJoCo's XML writer keeps 6 significant digits. The hook block is rewritten at full
+    precision, with the buoyancy taken from the masses as written, so the reloaded
+    vehicle is neutral again.
+    """
+    import re
+
     path = Path(path)
+    flags = _flags_value(kwargs.get("flags"))
     spec = build_spec(params, **kwargs)
     spec.compile()
-    path.write_text(spec.to_xml())
+    xml = spec.to_xml()
+    written = mujoco.MjModel.from_xml_string(xml)
+    block = _hook_block(written, params, flags)
+    data = " ".join(repr(float(x)) for x in block)
+    xml, count = re.subn(r'(<numeric name="%s"[^>]*?data=")[^"]*(")' % hook.BLOCK_NAME,
+                         lambda m: m.group(1) + data + m.group(2), xml)
+    if count != 1:
+        raise RuntimeError("could not find the hook block in the written XML")
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(xml)
+    tmp.replace(path)
     return path

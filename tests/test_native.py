@@ -59,3 +59,25 @@ def test_other_models_are_untouched():
     t = data.time
     assert data.qvel[2] == np.float64(-9.81 * t) or abs(data.qvel[2] + 9.81 * t) < 1e-9
     assert np.abs(data.qfrc_passive).max() == 0.0
+
+
+def test_written_xml_reloads_as_a_working_neutral_vehicle(tmp_path):
+    from petrel_mj import load
+    from petrel_mj.model import write_xml
+
+    path = write_xml(load(), tmp_path / "petrel_full.xml")
+    hook.install()
+    model = mujoco.MjModel.from_xml_path(str(path))
+    sim = Simulation()
+    block = model.numeric_data
+    assert np.array_equal(block[-26:], sim.model.numeric_data[-26:])  # coefficients exact
+    assert block[15] == float(model.body_mass.sum()) * 9.81  # neutral with the written masses
+    # the reloaded vehicle glides like the original (the file keeps 6 significant digits)
+    data = mujoco.MjData(model)
+    sim.reset(HELIX)
+    mujoco.mj_setState(model, data, _state(sim.model, sim.data), KIND)
+    data.ctrl[:] = sim.data.ctrl
+    for _ in range(500):
+        mujoco.mj_step(model, data)
+    sim.step(500)
+    assert np.allclose(data.qvel[:6], sim.data.qvel[:6], rtol=1e-3, atol=1e-6)
