@@ -13,9 +13,9 @@ import json
 import math
 import os
 import sys
-import tempfile
 from pathlib import Path
 
+from petrel_mj.atomic import atomic_open
 from petrel_mj.errors import PetrelError
 
 EXIT_USAGE = 2
@@ -68,28 +68,15 @@ def _finite(text):
 def atomic_output(path: Path):
     """Yield a temporary file beside ``path``; rename it over ``path`` only on success."""
     path = Path(path)
-    directory = path.parent if str(path.parent) else Path(".")
     if path.is_dir():
         raise CliError(f"output '{path}' is a directory")
+    stack = contextlib.ExitStack()
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+        handle = stack.enter_context(atomic_open(path, "w", newline=""))
     except OSError as exc:
         raise CliError(f"cannot write output '{path}': {exc.strerror or exc}") from None
-    try:
-        with os.fdopen(fd, "w", newline="") as handle:
-            yield handle
-        try:  # mkstemp makes 0600: keep the old file's mode, else the umask's default
-            mode = path.stat().st_mode & 0o777
-        except FileNotFoundError:
-            umask = os.umask(0)
-            os.umask(umask)
-            mode = 0o666 & ~umask
-        os.chmod(tmp, mode)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    with stack:
+        yield handle
 
 
 class _Progress:

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from petrel_mj.atomic import atomic_path
 from petrel_mj.experiments import EXPERIMENTS, run_experiment, simulate
 from petrel_mj.params import load
 
@@ -27,9 +28,8 @@ def _plt():
 
 def _save(fig, directory: Path, name: str) -> str:
     path = Path(directory) / f"{name}.png"
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp, dpi=DPI, bbox_inches="tight")
-    tmp.replace(path)
+    with atomic_path(path, suffix=".tmp.png") as tmp:
+        fig.savefig(tmp, dpi=DPI, bbox_inches="tight")
     _plt().close(fig)
     return str(path)
 

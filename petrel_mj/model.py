@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 
 from petrel_mj import frames, hook
+from petrel_mj.atomic import write_text
 from petrel_mj.errors import ParameterError
 from petrel_mj.params import CONTROL_NAMES, VehicleParams
 from petrel_mj.resources import mjcf_path
@@ -261,7 +262,4 @@ def write_xml(params: VehicleParams, path: str | Path, **kwargs) -> Path:
                          lambda m: m.group(1) + data + m.group(2), xml)
     if count != 1:
         raise RuntimeError("could not find the hook block in the written XML")
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(xml)
-    tmp.replace(path)
-    return path
+    return write_text(path, xml)

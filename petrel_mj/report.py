@@ -14,6 +14,7 @@ from pathlib import Path
 import mujoco
 
 from petrel_mj import __version__
+from petrel_mj.atomic import write_text
 
 OPEN_POINTS = [
     "Roll-mass helix (Fig. 5): with the printed coefficients the model turns much wider than the "
@@ -257,9 +258,7 @@ def _html(blocks) -> str:
 
 
 def _write(path: Path, text: str):
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
+    write_text(path, text)
 
 
 def write_report(directory, *, scale: float = 1.0, videos: bool = True, video_size=(320, 240),

@@ -8,12 +8,11 @@ from __future__ import annotations
 
 import contextlib
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import Callable, Iterator
 
 
+from petrel_mj.atomic import atomic_path
 from petrel_mj.errors import PetrelError
 
 DEFAULT_FPS = 30
@@ -94,18 +93,8 @@ def _atomic_video_path(path: Path):
     directory = path.parent if str(path.parent) else Path(".")
     if not directory.is_dir():
         raise PetrelError(f"cannot write video '{path}': directory '{directory}' does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".tmp.mp4", dir=directory)
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    with atomic_path(path, suffix=".tmp.mp4") as tmp:  # ffmpeg picks the format by extension
+        yield tmp
 
 
 def record(name: str, output, *, camera: str = "chase", seconds: float | None = None,

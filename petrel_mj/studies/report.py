@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from petrel_mj.atomic import atomic_path
 from petrel_mj.studies.spec import Study
 
 
@@ -86,7 +87,8 @@ def _safe(text: str) -> str:
 
 def _save(fig, path: Path) -> Path:
     fig.tight_layout()
-    fig.savefig(path, dpi=110, metadata={"Software": None})
+    with atomic_path(path, suffix=".tmp.png") as tmp:
+        fig.savefig(tmp, dpi=110, metadata={"Software": None})
     _plt().close(fig)
     return path
 

@@ -18,10 +18,10 @@ import json
 import math
 import os
 import sqlite3
-import tempfile
 import time
 from pathlib import Path
 
+from petrel_mj.atomic import atomic_open
 from petrel_mj.studies.spec import Study, StudyError, content_hash
 
 
@@ -206,19 +206,9 @@ def format_value(x) -> str:
 def write_csv_atomic(path: Path, header: list[str], rows) -> Path:
     """Write a CSV through a temporary file and a rename: a reader never sees half a file."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", newline="") as handle:
-            w = csv.writer(handle, lineterminator="\n")
-            w.writerow(header)
-            for row in rows:
-                w.writerow([format_value(x) for x in row])
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    with atomic_open(path, "w", newline="") as handle:
+        w = csv.writer(handle, lineterminator="\n")
+        w.writerow(header)
+        for row in rows:
+            w.writerow([format_value(x) for x in row])
     return path
