@@ -136,6 +136,8 @@ def replay_yaw_couple(delta_r, up_x, c):
     nothing for s = +1, the couple 2 W z_G sin(theta) for s = -1.
     sin(theta) is up_x, the x component of the earth's up axis in the body frame.
     """
+    if c[YAW_SIGN] == 1.0:
+        return 0.0  # the physical setting: no couple (and no sine to take)
     return (1.0 - c[YAW_SIGN]) * c[ROLL_ARM_WEIGHT] * math.sin(delta_r) * up_x
 
 

@@ -17,6 +17,9 @@
   -->
   <compiler angle="radian" autolimits="true"/>
 
+  <!-- the hook keeps 22 values per MjData in userdata[0:22]: its added-mass mark and count -->
+  <size nuserdata="22"/>
+
   <option timestep="0.02" integrator="implicitfast" gravity="0 0 -9.81"/>
 
   <default>
@@ -127,7 +130,7 @@
 
   <custom>
     <!-- what the hydrodynamics hook reads: layout in petrel_mj.engine.hook.pack_block -->
-    <numeric name="petrel_hook" size="108" data="73758233 108 15 0 0 9 10 11 12 0 3 -7 7 -17 17 1270.9836 14 13 6 70 1487626755 0 7 0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 12 0 0 0 0 0 0 125.79 0 0 0 -31 0 0 170.49 0 46 0 0 0 0 6 0 0 0 0 46 0 52 0 0 -31 0 0 0 46 1000 3.19 0.06 0.18 1.3 -0.34 0.21 -0.2 0.033 10 2 -0.68 3 0 -0.58 0.68 0 0 0 0.4 0 -0.145 0.21 -0.61 -0.157 0.21 1 0.6092009999999999"/>
+    <numeric name="petrel_hook" size="111" data="73758233 111 0 0 9 10 11 12 7 0 3 14 13 6 70 70 0 1 0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 4708384671364 0 15 -7 7 -17 17 1270.9836 12 0 0 0 0 0 0 125.79 0 0 0 -31 0 0 170.49 0 46 0 0 0 0 6 0 0 0 0 46 0 52 0 0 -31 0 0 0 46 1000 3.19 0.06 0.18 1.3 -0.34 0.21 -0.2 0.033 10 2 -0.68 3 0 -0.58 0.68 0 0 0 0.4 0 -0.145 0.21 -0.61 -0.157 0.21 1 0.6092009999999999"/>
   </custom>
 
   <keyframe>

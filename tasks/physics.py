@@ -66,7 +66,8 @@ class Physics(mujoco.Physics):
         if self._diverged is not None:
             raise DivergedError(f"{self._diverged}; call reset() to start a new episode")
         nstep = step_count(nstep)
-        applied = self._block.before_step("Physics.step")
+        self._block.before_step("Physics.step")
+        applied = self._block.applied(self.data.ptr)
         t0 = float(self.data.time)
         with mujoco_messages() as messages:
             try:
@@ -77,8 +78,9 @@ class Physics(mujoco.Physics):
                                   f"{exc}{said(messages)}")
                 raise DivergedError(f"{self._diverged} (MuJoCo reset the state; the episode "
                                     "is stopped)") from exc
-        if hook.applied_count() - applied < nstep:
-            hook.check_step(self.model.ptr, applied, nstep)  # raises, naming why
+        ran = self._block.applied(self.data.ptr) - applied
+        if ran < nstep:
+            hook.check_step(self.model.ptr, ran, nstep)  # raises, naming why
         if not (np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all()):
             self._diverged = f"PETREL physics diverged after t = {t0:.3f} s: non-finite state"
             raise DivergedError(self._diverged)

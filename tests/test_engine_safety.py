@@ -135,30 +135,36 @@ def test_checked_rollout_refuses_without_the_hook(restore_hook):
 
 
 def test_native_hook_counts_what_it_applied_and_leaves_a_good_model_as_compiled():
-    """The hook counts its applications (outside the models), so a step without it can be
-    told after the fact; a block it applies is never written to."""
+    """The hook counts its applications per MjData (in its userdata), so a step without it
+    can be told after the fact; a block it applies is never written to."""
     from petrel_mj.engine.model import model_bytes
 
     sim = Simulation()
     sim.reset(HELIX)
-    compiled = model_bytes(sim.model)
-    applied = hook.applied_count()
-    mujoco.mj_step(sim.model, sim.data)
-    assert hook.applied_count() == applied + 1
+    m, d = sim.model, sim.data
+    compiled = model_bytes(m)
+    assert hook.applied_count(m, d) == 1  # the reset's mj_forward
+    mujoco.mj_step(m, d)
+    assert hook.applied_count(m, d) == 2
     sim.run(10.0)
-    assert hook.applied_count() == applied + 1 + 500
-    assert model_bytes(sim.model) == compiled
+    assert hook.applied_count(m, d) == 2 + 500
+    assert model_bytes(m) == compiled
+    other = mujoco.MjData(m)  # another MjData of the same model keeps its own count
+    mujoco.mj_step(m, other)
+    assert hook.applied_count(m, other) == 1 and hook.applied_count(m, d) == 502
     rk4 = Simulation(integrator="rk4")
-    applied = hook.applied_count()
+    applied = hook.applied_count(rk4.model, rk4.data)
     rk4.step(10)
-    assert hook.applied_count() == applied + 40
+    assert hook.applied_count(rk4.model, rk4.data) == applied + 40
     hook.uninstall()
     try:
-        applied = hook.applied_count()
-        mujoco.mj_step(sim.model, sim.data)
-        assert hook.applied_count() == applied
+        applied = hook.applied_count(m, d)
+        mujoco.mj_step(m, d)
+        assert hook.applied_count(m, d) == applied
     finally:
         hook.install()
+    mujoco.mj_resetData(m, d)
+    assert hook.applied_count(m, d) == 0
 
 
 # --------------------------------------------------------------------------- item 3
@@ -194,7 +200,7 @@ def test_an_attached_petrel_is_refused_loudly(in_tmp_dir):
     mujoco.mj_step(model, data)
     assert int(model.numeric_data[hook.H_STATUS]) & hook.UNFIT_NQ
     with pytest.raises(petrel_mj.errors.HookBlockError, match="nq"):
-        hook.check_step(model, hook.applied_count() - 1)
+        hook.check_step(model, 0)
 
 
 def test_a_block_edited_to_point_at_other_joints_is_refused(restore_hook):

@@ -122,7 +122,8 @@ def test_the_hook_offsets_read_back_addresses_and_sizes(model_data):
 
     for name, size in hook.DATA_ARRAYS.items():
         array = getattr(data, name)
-        assert address(data, "mjData", name) == array.ctypes.data
+        if array.size:  # an empty array's binding address is a placeholder
+            assert address(data, "mjData", name) == array.ctypes.data
         assert array.size == count(size) == getattr(model, size)
     assert address(model, "mjModel", "numeric_data") == model.numeric_data.ctypes.data
     assert model.numeric_data.size == count("nnumericdata")
@@ -132,7 +133,7 @@ def test_the_hook_offsets_read_back_addresses_and_sizes(model_data):
 def test_the_two_models_really_differ():
     """So that the offset checks above read different numbers at the same offsets."""
     a, b = _petrel(), _tiny()
-    for name in ("nq", "nv", "nu", "nM", "nC", "nnumeric", "nnumericdata"):
+    for name in ("nq", "nv", "nu", "nM", "nC", "nuserdata", "nnumeric", "nnumericdata"):
         assert getattr(a, name) != getattr(b, name), name
 
 

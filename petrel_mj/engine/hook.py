@@ -67,7 +67,7 @@ from mujoco.introspect import ast_nodes
 from mujoco.introspect import enums as introspect_enums
 from mujoco.introspect import structs as introspect_structs
 from llvmlite import ir
-from numba import carray, cfunc, njit, types
+from numba import cfunc, njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
@@ -83,42 +83,68 @@ DEFAULT_FLAGS = VISCOUS | PROPELLER | HYDROSTATIC | ADDED_MASS
 FLAG_NAMES = {"viscous": VISCOUS, "propeller": PROPELLER, "hydrostatic": HYDROSTATIC,
               "added_mass": ADDED_MASS, "munk": MUNK}
 
-# block layout (float64 indices)
-H_MAGIC, H_SIZE, H_FLAGS, H_QPOS, H_DOF = 0, 1, 2, 3, 4
-H_FIN = 5  # 4 qpos addresses: elevator_port, elevator_stbd, rudder_top, rudder_bottom
+# block layout (float64 indices). The layout fields, which locate things in the model
+# and the block itself, come first and contiguous, [0, H_LAYOUT_END): the check value
+# covers them. The parameters after them (flags, ranges, buoyancy, M_A, coefficients) may
+# be edited in place.
+H_MAGIC, H_SIZE, H_QPOS, H_DOF = 0, 1, 2, 3
+H_FIN = 4  # 4 qpos addresses: elevator_port, elevator_stbd, rudder_top, rudder_bottom
+H_ROLL = 8  # qpos address of the roll pendulum's hinge (the Fig. 5 replay couple reads it)
 H_CTRL_DB, H_CTRL_N = 9, 10
-H_DB_RANGE, H_N_RANGE = 11, 13  # (low, high) each
-H_BUOYANCY = 15  # N, total model weight
-H_NQ, H_NV, H_NU, H_NM = 16, 17, 18, 19
-H_CHECK = 20  # block_check() of the layout fields
-H_STATUS = 21  # written by the hook on a refusal: the UNFIT_* bits (0 as packed, or applied)
-H_ROLL = 22  # qpos address of the roll pendulum's hinge (the Fig. 5 replay couple reads it)
-H_MIDX = 23  # 21 indices into d.M: lower triangle of the hull's 6x6 block, row by row
-H_MA = H_MIDX + 21  # 36 values: M_A in MuJoCo body axes, row-major
+H_NQ, H_NV, H_NU, H_NM, H_NC = 11, 12, 13, 14, 15  # the sizes of the model it was packed for
+H_UDATA = 16  # address in d.userdata of the hook's USERDATA_SIZE values per MjData
+H_ROOT = 17  # 1 if the hull's dofs have no parent dof (its 6x6 block is refactored alone)
+H_MIDX = 18  # 21 indices into d.M (and d.qLD): lower triangle of the hull's 6x6 block
+H_LAYOUT_END = H_MIDX + 21
+H_CHECK = H_LAYOUT_END  # block_check() of the layout fields
+H_STATUS = H_CHECK + 1  # written by the hook on a refusal: the UNFIT_* bits (0 as packed)
+H_FLAGS = H_STATUS + 1
+H_DB_RANGE, H_N_RANGE = H_FLAGS + 1, H_FLAGS + 3  # (low, high) each
+H_BUOYANCY = H_FLAGS + 5  # N, total model weight
+H_MA = H_BUOYANCY + 1  # 36 values: M_A in MuJoCo body axes, row-major
 H_HYDRO = H_MA + 36  # the hydro.layout vector
+# what the hook keeps in each MjData's userdata, from the block's H_UDATA on
+MARK_SIZE = 21  # the added-mass mark: the hull's 21 entries of M as the hook left them
+U_APPLIED = MARK_SIZE  # how many times the hook applied the block to this MjData
+USERDATA_SIZE = MARK_SIZE + 1
 
-#: the fields that locate things in the model (and the block itself): the check value
-#: covers them; parameters (flags, ranges, buoyancy, M_A, coefficients) may be edited in place
-LAYOUT_FIELDS = ((H_MAGIC, H_SIZE, H_QPOS, H_DOF) + tuple(range(H_FIN, H_FIN + 4))
-                 + (H_CTRL_DB, H_CTRL_N, H_NQ, H_NV, H_NU, H_NM, H_ROLL)
-                 + tuple(range(H_MIDX, H_MIDX + 21)))
-_LAYOUT = np.array(LAYOUT_FIELDS, dtype=np.int64)
-_CHECK_SEED, _CHECK_MUL, _CHECK_MOD = 20240917, 48271, 2147483647  # Lehmer: mod a prime
+LAYOUT_FIELDS = tuple(range(H_LAYOUT_END))
+
+
+def _check_weights(n, seed=20240917, mul=48271, mod=2147483647):
+    """n distinct odd weights in [2**15, 2**16), drawn from a Lehmer sequence (fixed)."""
+    out, x = [], seed
+    while len(out) < n:
+        x = x * mul % mod
+        w = (x >> 15) | 1
+        if 2 ** 15 <= w < 2 ** 16 and w not in out:
+            out.append(w)
+    return np.array(out, dtype=np.float64)
+
+
+# the check value is sum_k v_k w_k over the layout fields: with whole numbers v_k in
+# [0, 2**31) every partial sum is a whole number below 2**53, so it is exact in float64
+# in any order of summation; changing one field by d changes it by d w_k != 0, and swapping
+# two different fields changes it by (v_a - v_b)(w_b - w_a) != 0
+_CHECK_WEIGHTS = _check_weights(len(LAYOUT_FIELDS))
+assert len(LAYOUT_FIELDS) * 2.0 ** 31 * 2.0 ** 16 < 2.0 ** 53
 
 # H_STATUS bits: why the hook refused a block it could read
 UNFIT_NQ, UNFIT_NV, UNFIT_NU, UNFIT_NM = 1, 2, 4, 8
-UNFIT_HULL, UNFIT_FIN, UNFIT_CTRL, UNFIT_MIDX = 16, 32, 64, 128
-UNFIT_NAMES = {UNFIT_NQ: "nq", UNFIT_NV: "nv", UNFIT_NU: "nu", UNFIT_NM: "nM",
+UNFIT_HULL, UNFIT_FIN, UNFIT_CTRL, UNFIT_MIDX, UNFIT_USERDATA = 16, 32, 64, 128, 256
+UNFIT_NC = 512
+UNFIT_NAMES = {UNFIT_NQ: "nq", UNFIT_NV: "nv", UNFIT_NU: "nu", UNFIT_NM: "nM", UNFIT_NC: "nC",
                UNFIT_HULL: "hull qpos/dof address", UNFIT_FIN: "fin qpos address",
-               UNFIT_CTRL: "control index", UNFIT_MIDX: "mass-matrix index"}
+               UNFIT_CTRL: "control index", UNFIT_MIDX: "mass-matrix index",
+               UNFIT_USERDATA: "userdata address"}
 # block_code() beyond the UNFIT_* bits: the block would not even be read
-NOT_A_BLOCK = 256  # too short, no magic, size field not the first numeric's size
-BAD_CHECK = 512  # the check value does not match the layout fields
+NOT_A_BLOCK = 1024  # too short, no magic, size field not the first numeric's size
+BAD_CHECK = 2048  # the check value does not match the layout fields
 
 
 def pack_block(*, flags, hull_qpos, hull_dof, fin_qpos, roll_qpos, ctrl_db, ctrl_n, db_range,
-               n_range, buoyancy, nq, nv, nu, nM, m_index, added_mass_mj,
-               hydro_vector) -> np.ndarray:
+               n_range, buoyancy, nq, nv, nu, nM, nC, m_index, added_mass_mj, hydro_vector,
+               hull_is_root, userdata_address=0) -> np.ndarray:
     """The numeric block a PETREL model carries for the hook (layout above)."""
     block = np.zeros(H_HYDRO + len(hydro_vector))
     block[H_MAGIC] = MAGIC
@@ -131,36 +157,53 @@ def pack_block(*, flags, hull_qpos, hull_dof, fin_qpos, roll_qpos, ctrl_db, ctrl
     block[H_DB_RANGE:H_DB_RANGE + 2] = db_range
     block[H_N_RANGE:H_N_RANGE + 2] = n_range
     block[H_BUOYANCY] = buoyancy
-    block[H_NQ], block[H_NV], block[H_NU], block[H_NM] = nq, nv, nu, nM
+    block[H_NQ], block[H_NV], block[H_NU], block[H_NM], block[H_NC] = nq, nv, nu, nM, nC
+    block[H_UDATA] = userdata_address
+    block[H_ROOT] = 1.0 if hull_is_root else 0.0
     block[H_MIDX:H_MIDX + 21] = m_index
     block[H_MA:H_MA + 36] = np.asarray(added_mass_mj, float).reshape(36)
     block[H_HYDRO:] = hydro_vector
     block[H_CHECK] = block_check(block)
     if block[H_CHECK] < 0:
-        raise ValueError("petrel_mj.engine.hook: a layout field of the block is not a "
-                         f"whole number in [0, 2**31): {block[_LAYOUT].tolist()}")
+        raise ValueError("petrel_mj.engine.hook: a layout field of the block is not a whole "
+                         "number in [0, 2**31), or an index lies outside the sizes it records: "
+                         f"{block[:H_LAYOUT_END].tolist()}")
     return block
 
 
 @njit(cache=True)
-def _block_check(block, layout):
-    h = _CHECK_SEED
-    for k in layout:
-        v = block[k]
-        if not (0.0 <= v < 2147483648.0) or v != math.floor(v):
-            return -1.0
-        h = (h * _CHECK_MUL + int(v) + 1) % _CHECK_MOD
-    return float(h)
+def _weighted_sum(block):
+    h0 = h1 = h2 = h3 = 0.0  # four chains: exact in any order (see _CHECK_WEIGHTS)
+    for k in range(0, H_LAYOUT_END - 3, 4):
+        h0 += block[k] * _CHECK_WEIGHTS[k]
+        h1 += block[k + 1] * _CHECK_WEIGHTS[k + 1]
+        h2 += block[k + 2] * _CHECK_WEIGHTS[k + 2]
+        h3 += block[k + 3] * _CHECK_WEIGHTS[k + 3]
+    for k in range(H_LAYOUT_END - H_LAYOUT_END % 4, H_LAYOUT_END):
+        h0 += block[k] * _CHECK_WEIGHTS[k]
+    return (h0 + h1) + (h2 + h3)
 
 
 def block_check(block) -> float:
-    """The check value of a block's :data:`LAYOUT_FIELDS`, in [0, 2**31 - 1); -1 if one of
-    them is not a whole number in [0, 2**31) (NaN, negative, fractional) or the block is
-    too short. A Lehmer hash modulo a prime: changing any one field changes it."""
+    """The check value of a block's :data:`LAYOUT_FIELDS` (a weighted sum, exact, see
+    ``_CHECK_WEIGHTS``); -1 if one of them is not a whole number in [0, 2**31) (NaN,
+    negative, fractional), if an index lies outside the model sizes the block records
+    (:func:`unfit_code` against them), or if the block is too short. Changing any one field,
+    or swapping two different ones, changes it.
+
+    So a block with a right check value holds indices that fit its recorded sizes, and the
+    native hook, having compared those sizes with the stepped model's, need not test each
+    index again at every call."""
     block = np.asarray(block, dtype=np.float64)
-    if block.size <= _LAYOUT.max():
+    if block.size < H_HYDRO:
         return -1.0
-    return _block_check(block, _LAYOUT)
+    layout = block[:H_LAYOUT_END]
+    if not (np.all((layout >= 0) & (layout < 2.0 ** 31)) and np.all(layout == np.floor(layout))):
+        return -1.0
+    recorded = [int(block[k]) for k in (H_NQ, H_NV, H_NU, H_NM, H_NC)]
+    if unfit_code(block, *recorded, 2 ** 62) != 0:
+        return -1.0
+    return float(_weighted_sum(block))
 
 
 # --------------------------------------------------------------------------- raw memory
@@ -184,31 +227,70 @@ def _voidptr_to_int(typingctx, src):
     return sig, codegen
 
 
-@njit(cache=True)
-def _read_i64(address):
-    return carray(_int_to_voidptr(address), (1,), np.int64)[0]
+def _pointer_cast(numba_type):
+    """An intrinsic: the int64 address as a typed pointer (``CPointer``), which numba indexes
+    like an array but with no reference counting (no NRT calls in the hook's hot path)."""
+
+    @intrinsic
+    def cast(typingctx, address):
+        sig = types.CPointer(numba_type)(types.int64)
+
+        def codegen(context, builder, signature, args):
+            return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+
+        return sig, codegen
+
+    return cast
 
 
-@njit(cache=True)
-def _read_i32(address):
-    return carray(_int_to_voidptr(address), (1,), np.int32)[0]
+_f64_pointer = _pointer_cast(types.float64)
+_i64_pointer = _pointer_cast(types.int64)
+_i32_pointer = _pointer_cast(types.int32)
 
 
 @intrinsic
-def _atomic_add_i64(typingctx, address, value):
-    """``*(int64 *) address += value`` as one atomic operation; returns the old value."""
-    sig = types.int64(types.int64, types.int64)
+def _offset(typingctx, pointer, k):
+    """``pointer + k`` for a typed pointer (element units)."""
+    sig = pointer(pointer, types.int64)
 
     def codegen(context, builder, signature, args):
-        pointer = builder.inttoptr(args[0], ir.IntType(64).as_pointer())
-        return builder.atomic_rmw("add", pointer, args[1], "monotonic")
+        return builder.gep(args[0], [args[1]])
 
     return sig, codegen
 
 
 @njit(cache=True)
-def _doubles(address, size):
-    return carray(_int_to_voidptr(address), (size,), np.float64)
+def _read_i64(address):
+    return _i64_pointer(address)[0]
+
+
+@njit(cache=True)
+def _read_i32(address):
+    return _i32_pointer(address)[0]
+
+
+def _stack_array(n, llvm_type, numba_type):
+    """An intrinsic giving a pointer to ``n`` values on the caller's stack (scratch space
+    without a heap allocation; it lives until the calling function returns)."""
+
+    @intrinsic
+    def scratch(typingctx):
+        sig = types.CPointer(numba_type)()
+
+        def codegen(context, builder, signature, args):
+            return cgutils.alloca_once(builder, llvm_type, size=n)
+
+        return sig, codegen
+
+    return scratch
+
+
+_scratch6 = _stack_array(6, ir.DoubleType(), types.float64)
+_scratch9 = _stack_array(9, ir.DoubleType(), types.float64)
+_scratch9b = _stack_array(9, ir.DoubleType(), types.float64)
+_scratch36 = _stack_array(36, ir.DoubleType(), types.float64)
+_scratch36b = _stack_array(36, ir.DoubleType(), types.float64)
+_scratch_index = _stack_array(21, ir.IntType(64), types.int64)
 
 
 # --------------------------------------------------------------------------- struct layout
@@ -296,10 +378,11 @@ def size_of(struct_name: str) -> int:
 
 
 # what the hook reads: mjData / mjModel arrays (with the count that sizes each) and counts
-DATA_ARRAYS = {"qpos": "nq", "qvel": "nv", "ctrl": "nu", "M": "nC", "qfrc_passive": "nv"}
+DATA_ARRAYS = {"qpos": "nq", "qvel": "nv", "ctrl": "nu", "M": "nC", "qLD": "nC",
+               "qLDiagInv": "nv", "userdata": "nuserdata", "qfrc_passive": "nv"}
 MODEL_ARRAYS = {"numeric_data": "nnumericdata"}
 MODEL_INT_ARRAYS = {"numeric_size": "nnumeric"}
-MODEL_SIZES = ("nq", "nv", "nu", "nM", "nC", "nnumeric", "nnumericdata")
+MODEL_SIZES = ("nq", "nv", "nu", "nM", "nC", "nuserdata", "nnumeric", "nnumericdata")
 
 
 def hook_offsets() -> dict:
@@ -339,7 +422,8 @@ def check_offsets(offsets: dict, model: mujoco.MjModel, data: mujoco.MjData) -> 
             array = getattr(obj, name)
             got = word(obj, struct, name, ctypes.c_void_p) or 0
             size = word(model, "mjModel", count, ctypes.c_int64)
-            if got != array.ctypes.data or array.size != size:
+            if array.size != size or (size > 0 and got != array.ctypes.data):  # an empty
+                # array's binding address is a placeholder, not the struct's pointer
                 bad.append(f"{struct}.{name} reads address {got:#x} ({count} {size}), the "
                            f"binding's {array.size} values lie at {array.ctypes.data:#x}")
     if bad:
@@ -350,6 +434,7 @@ def check_offsets(offsets: dict, model: mujoco.MjModel, data: mujoco.MjData) -> 
 # install-time probe: every count the hook reads differs from the others and from its
 # neighbours in mjModel (an orientation actuator takes 4 controls: nu 5, nactuator 2)
 _PROBE_XML = """<mujoco>
+  <size nuserdata="7"/>
   <custom><numeric name="a" data="1 2 3"/><numeric name="b" data="4 5 6"/></custom>
   <worldbody><body><freejoint/><geom size=".1"/>
     <body pos="0 0 1"><joint name="hinge"/><geom size=".1"/>
@@ -357,7 +442,7 @@ _PROBE_XML = """<mujoco>
       </body></body></body>
     <body pos="2 0 0"><freejoint/><geom size=".1"/></body></worldbody>
   <actuator><motor joint="hinge"/><orientation joint="ball" kp="1" input="quat"/></actuator>
-</mujoco>"""  # nq 19, nv 16, nu 5, nM 76, nC 61, nnumeric 2, nnumericdata 6
+</mujoco>"""  # nq 19, nv 16, nu 5, nM 76, nC 61, nuserdata 7, nnumeric 2, nnumericdata 6
 
 
 def _validated_offsets() -> dict:
@@ -404,12 +489,15 @@ def _mujoco_library():
 # numba's cache only notices changes to this file, so an edited force model would keep
 # running its old code (seen). Compiling it costs about 1 s per process.
 @njit(cache=False)
-def apply_block(block, qpos, qvel, ctrl, M, qfrc):
-    """Apply the hydrodynamics of one block to one state. Returns True if M was augmented."""
+def apply_block(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc):
+    """Apply the hydrodynamics of one block to one state (forces into ``qfrc``, added mass
+    into ``M`` and its factor ``qld``/``qld_diag_inv``, the mark into ``userdata``).
+    Returns True if the caller must refactor M with ``mj_factorM``."""
+    refactor = False
     flags = int(block[H_FLAGS])
     qa = int(block[H_QPOS])
     da = int(block[H_DOF])
-    c = block[H_HYDRO:]
+    c = _offset(block, H_HYDRO)
     # rotation body -> world from the free joint's quaternion (w, x, y, z)
     qw, qx, qy, qz = qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6]
     s = 1.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
@@ -443,7 +531,7 @@ def apply_block(block, qpos, qvel, ctrl, M, qfrc):
     fx, fy, fz = X, -Z, Y  # MuJoCo body frame
     tx, ty, tz = K, -N, Mm
     if (flags & ADDED_MASS) != 0:
-        A = block[H_MA:H_MA + 36]
+        A = _offset(block, H_MA)
         # c = (-omega x v_body, 0); force -T^T M_A c
         c0 = -(wy * bz - wz * by)
         c1 = -(wz * bx - wx * bz)
@@ -456,7 +544,7 @@ def apply_block(block, qpos, qvel, ctrl, M, qfrc):
         tz -= A[30] * c0 + A[31] * c1 + A[32] * c2
         if (flags & MUNK) != 0:
             nu = (bx, by, bz, wx, wy, wz)
-            a = [0.0] * 6
+            a = _scratch9()
             for i in range(6):
                 acc = 0.0
                 for j in range(6):
@@ -468,40 +556,110 @@ def apply_block(block, qpos, qvel, ctrl, M, qfrc):
             tx -= (by * a[2] - bz * a[1]) + (wy * a[5] - wz * a[4])
             ty -= (bz * a[0] - bx * a[2]) + (wz * a[3] - wx * a[5])
             tz -= (bx * a[1] - by * a[0]) + (wx * a[4] - wy * a[3])
-        # T^T M_A T = [[R A11 R^T, R A12], [A21 R^T, A22]]
-        R = np.empty((3, 3))
-        R[0, 0], R[0, 1], R[0, 2] = r00, r01, r02
-        R[1, 0], R[1, 1], R[1, 2] = r10, r11, r12
-        R[2, 0], R[2, 1], R[2, 2] = r20, r21, r22
-        B = np.zeros((6, 6))
-        for i in range(3):
-            for j in range(3):
-                acc11 = 0.0
-                acc12 = 0.0
-                for k in range(3):
-                    acc12 += R[i, k] * A[6 * k + 3 + j]
-                    for l in range(3):  # noqa: E741
-                        acc11 += R[i, k] * A[6 * k + l] * R[j, l]
-                B[i, j] = acc11
-                B[i, 3 + j] = acc12
-                B[3 + j, i] = acc12
-                B[3 + i, 3 + j] = A[6 * (3 + i) + 3 + j]
-        k = H_MIDX
-        for i in range(6):
-            for j in range(i + 1):
-                M[int(block[k])] += B[i, j]
-                k += 1
+        refactor = _augment_mass_matrix(block, A, r00, r01, r02, r10, r11, r12, r20, r21, r22,
+                                        M, qld, qld_diag_inv, userdata)
     qfrc[da] += r00 * fx + r01 * fy + r02 * fz
     qfrc[da + 1] += r10 * fx + r11 * fy + r12 * fz
     qfrc[da + 2] += r20 * fx + r21 * fy + r22 * fz
     qfrc[da + 3] += tx
     qfrc[da + 4] += ty
     qfrc[da + 5] += tz
-    return (flags & ADDED_MASS) != 0
+    return refactor
+
+
+@njit(cache=False, inline="always")
+def _augment_mass_matrix(block, A, r00, r01, r02, r10, r11, r12, r20, r21, r22, M, qld,
+                         qld_diag_inv, userdata):
+    """Add T^T M_A T to the hull's block of ``M`` unless it is there already; returns True
+    if the caller must refactor the whole matrix (``mj_factorM``).
+
+    The mark: after adding, the 21 augmented entries are copied to ``userdata`` (per MjData).
+    If ``M`` still holds exactly those values, the position stage did not run since (a
+    re-evaluation from the velocity stage, ``mj_forwardSkip``), and M and its factor are
+    already augmented: nothing is added twice. A freshly computed M cannot equal the mark,
+    because the mark exceeds a rigid-body M by the added mass (positive on the diagonal).
+
+    The factor: if the hull's dofs are the root of their tree (no parent dof), MuJoCo's
+    L^T D L factorization eliminates them last, so adding to their block changes only
+    their 21 entries of ``qLD`` and 6 of ``qLDiagInv``: the hull block's Schur complement
+    is rebuilt from them, augmented and refactored in place (about 200 flops, against a
+    whole ``mj_factorM``). Otherwise the caller refactors everything.
+    """
+    idx = _scratch_index()
+    for k in range(MARK_SIZE):
+        idx[k] = int(block[H_MIDX + k])
+    mark = int(block[H_UDATA])
+    same = True
+    for k in range(MARK_SIZE):
+        same &= M[idx[k]] == userdata[mark + k]
+    if same:
+        return False
+    # T^T M_A T = [[R A11 R^T, R A12], [A21 R^T, A22]], its lower triangle into S
+    S = _scratch36()  # 6x6, row-major
+    R = _scratch9()  # 3x3, row-major
+    T = _scratch9b()  # R A11, 3x3 row-major
+    R[0], R[1], R[2] = r00, r01, r02
+    R[3], R[4], R[5] = r10, r11, r12
+    R[6], R[7], R[8] = r20, r21, r22
+    for i in range(3):
+        for j in range(3):
+            t = 0.0
+            a12 = 0.0
+            for k in range(3):
+                t += R[3 * i + k] * A[6 * k + j]
+                a12 += R[3 * i + k] * A[6 * k + 3 + j]
+            T[3 * i + j] = t
+            S[6 * (3 + j) + i] = a12  # (R A12)[i, j] = B[i, 3 + j] = B[3 + j, i]
+            S[6 * (3 + i) + 3 + j] = A[6 * (3 + i) + 3 + j]
+    for i in range(3):
+        for j in range(i + 1):  # (R A11 R^T)[i, j], lower triangle
+            S[6 * i + j] = (T[3 * i] * R[3 * j] + T[3 * i + 1] * R[3 * j + 1]
+                            + T[3 * i + 2] * R[3 * j + 2])
+    k = 0
+    for i in range(6):
+        for j in range(i + 1):
+            M[idx[k]] += S[6 * i + j]
+            userdata[mark + k] = M[idx[k]]
+            k += 1
+    if block[H_ROOT] == 0.0:
+        return True
+    # the hull block of the factor: unit lower L and diagonal D (qLD holds D on its diagonal)
+    L = _scratch36b()  # 6x6, row-major
+    D = _scratch6()
+    k = 0
+    for i in range(6):
+        for j in range(i):
+            L[6 * i + j] = qld[idx[k]]
+            k += 1
+        D[i] = qld[idx[k]]
+        k += 1
+    # S += L^T D L, the Schur complement the position stage factored (lower triangle)
+    for r in range(6):
+        for j in range(r + 1):
+            t = D[r] if j == r else L[6 * r + j] * D[r]
+            for i in range(j + 1):
+                S[6 * j + i] += t if i == r else t * L[6 * r + i]
+    # refactor it as MuJoCo does, eliminating the last dof first
+    dof = int(block[H_DOF])
+    for i in range(5, -1, -1):
+        inv = 1.0 / S[6 * i + i]
+        qld_diag_inv[dof + i] = inv
+        for j in range(i):
+            sij = S[6 * i + j] * inv
+            for k in range(j + 1):
+                S[6 * j + k] -= sij * S[6 * i + k]
+        for j in range(i):
+            S[6 * i + j] *= inv
+    k = 0
+    for i in range(6):
+        for j in range(i + 1):
+            qld[idx[k]] = S[6 * i + j]
+            k += 1
+    return False
 
 
 @njit(cache=True)
-def unfit_code(block, nq, nv, nu, nM, nC):
+def unfit_code(block, nq, nv, nu, nM, nC, nuserdata):
     """0 if ``block`` was packed for a model of these sizes and all its indices lie inside,
     else the ``UNFIT_*`` bits of what does not fit.
 
@@ -518,60 +676,67 @@ def unfit_code(block, nq, nv, nu, nM, nC):
         code |= UNFIT_NU
     if block[H_NM] != nM:
         code |= UNFIT_NM
+    if block[H_NC] != nC:
+        code |= UNFIT_NC
     if not (0 <= block[H_QPOS] and block[H_QPOS] + 7 <= nq and 0 <= block[H_DOF]
             and block[H_DOF] + 6 <= nv):
         code |= UNFIT_HULL
-    for k in (H_FIN, H_FIN + 1, H_FIN + 2, H_FIN + 3, H_ROLL):
-        if not 0 <= block[k] < nq:
-            code |= UNFIT_FIN
+    fins = True  # H_FIN .. H_ROLL are contiguous; NaN fails every comparison
+    for k in range(H_FIN, H_ROLL + 1):
+        fins &= (0.0 <= block[k]) & (block[k] < nq)
+    if not fins:
+        code |= UNFIT_FIN
     if not (0 <= block[H_CTRL_DB] < nu and 0 <= block[H_CTRL_N] < nu):
         code |= UNFIT_CTRL
+    inside = True
     for k in range(H_MIDX, H_MIDX + 21):
-        if not 0 <= block[k] < nC:
-            code |= UNFIT_MIDX
+        inside &= (0.0 <= block[k]) & (block[k] < nC)
+    if not inside:
+        code |= UNFIT_MIDX
+    if not (0 <= block[H_UDATA] and block[H_UDATA] + USERDATA_SIZE <= nuserdata):
+        code |= UNFIT_USERDATA
     return code
 
 
 @njit(cache=True)
-def block_fits(block, nq, nv, nu, nM, nC):
+def block_fits(block, nq, nv, nu, nM, nC, nuserdata):
     """True if :func:`unfit_code` finds nothing amiss."""
-    return unfit_code(block, nq, nv, nu, nM, nC) == 0
+    return unfit_code(block, nq, nv, nu, nM, nC, nuserdata) == 0
 
 
 @njit(cache=True)
-def _block_code(block, size, nq, nv, nu, nM, nC, layout):
+def _block_code(block, size, nq, nv, nu, nM, nC, nuserdata):
     if size < H_HYDRO or block.size < size:
         return NOT_A_BLOCK
     if block[H_MAGIC] != MAGIC or block[H_SIZE] != size:
         return NOT_A_BLOCK
-    if _block_check(block[:size], layout) != block[H_CHECK]:
+    if _weighted_sum(block) != block[H_CHECK]:
         return BAD_CHECK
-    return unfit_code(block, nq, nv, nu, nM, nC)
+    return unfit_code(block, nq, nv, nu, nM, nC, nuserdata)
 
 
-def block_code(block, size, nq, nv, nu, nM, nC) -> int:
+def block_code(block, size, nq, nv, nu, nM, nC, nuserdata) -> int:
     """What the hook will do with ``block`` (the numeric data of a model whose first
     numeric holds ``size`` values): 0 apply it, else why not (:data:`NOT_A_BLOCK`,
     :data:`BAD_CHECK` or ``UNFIT_*`` bits). The native hook's own tests, callable per step."""
-    return int(_block_code(block, size, nq, nv, nu, nM, nC, _LAYOUT))
+    return int(_block_code(block, size, nq, nv, nu, nM, nC, nuserdata))
 
 
 _lock = threading.Lock()
-_state: dict = {"applied": np.zeros(1, dtype=np.int64)}
+_state: dict = {}
 
 
 def _compile_callback():
     off = _validated_offsets()
     lib = _mujoco_library()
-    make_m, factor_m = lib.mj_makeM, lib.mj_factorM
-    o_qpos, o_qvel, o_ctrl, o_m, o_qfrc = (off[("mjData", name)] for name in DATA_ARRAYS)
+    factor_m = lib.mj_factorM
+    o_qpos, o_qvel, o_ctrl, o_m, o_qld, o_dinv, o_user, o_qfrc = (off[("mjData", name)]
+                                                                 for name in DATA_ARRAYS)
     o_numeric = off[("mjModel", "numeric_data")]
     o_numeric_size = off[("mjModel", "numeric_size")]
-    o_nq, o_nv, o_nu, o_nm, o_nc, o_nnumeric, o_ndata = (off[("mjModel", name)]
-                                                         for name in MODEL_SIZES)
+    o_nq, o_nv, o_nu, o_nm, o_nc, o_nuser, o_nnumeric, o_ndata = (off[("mjModel", name)]
+                                                                  for name in MODEL_SIZES)
     h_min = H_HYDRO
-    layout = _LAYOUT
-    applied = _state["applied"].ctypes.data  # int64, outlives the callback (module state)
 
     @cfunc(types.void(types.voidptr, types.voidptr), nopython=True)
     def passive(m, d):
@@ -586,28 +751,31 @@ def _compile_callback():
         size = _read_i32(size_address)  # of the first numeric, which starts the data
         if size < h_min or size > ndata:
             return
-        block = _doubles(data_address, size)  # nothing beyond the first numeric is read
+        block = _f64_pointer(data_address)  # nothing beyond the first numeric is read
         if block[H_MAGIC] != MAGIC or block[H_SIZE] != size:
             return
-        if _block_check(block, layout) != block[H_CHECK]:
+        if _weighted_sum(block) != block[H_CHECK]:
             return  # not a block pack_block wrote (foreign, edited, spoofed): never touched
         nq, nv, nu = _read_i64(mi + o_nq), _read_i64(mi + o_nv), _read_i64(mi + o_nu)
-        nc = _read_i64(mi + o_nc)
-        code = unfit_code(block, nq, nv, nu, _read_i64(mi + o_nm), nc)
-        if block[H_STATUS] != code:  # a block that is applied is left as it was packed
-            block[H_STATUS] = code
-        if code != 0:
-            return
-        _atomic_add_i64(applied, 1)
+        nm, nc, nuser = _read_i64(mi + o_nm), _read_i64(mi + o_nc), _read_i64(mi + o_nuser)
+        # the check value vouches for the indices against the recorded sizes (block_check):
+        # if those are the model's, the block fits; otherwise say why in H_STATUS
+        if not (block[H_NQ] == nq and block[H_NV] == nv and block[H_NU] == nu
+                and block[H_NM] == nm and block[H_NC] == nc
+                and block[H_UDATA] + USERDATA_SIZE <= nuser and block[H_STATUS] == 0.0):
+            code = unfit_code(block, nq, nv, nu, nm, nc, nuser)
+            if block[H_STATUS] != code:  # a block that is applied is left as it was packed
+                block[H_STATUS] = code
+            if code != 0:
+                return
         di = _voidptr_to_int(d)
-        qpos = _doubles(_read_i64(di + o_qpos), nq)
-        qvel = _doubles(_read_i64(di + o_qvel), nv)
-        ctrl = _doubles(_read_i64(di + o_ctrl), nu)
-        mass = _doubles(_read_i64(di + o_m), nc)
-        qfrc = _doubles(_read_i64(di + o_qfrc), nv)
-        if int(block[H_FLAGS]) & ADDED_MASS:
-            make_m(m, d)
-        if apply_block(block, qpos, qvel, ctrl, mass, qfrc):
+        userdata = _f64_pointer(_read_i64(di + o_user))
+        userdata[int(block[H_UDATA]) + U_APPLIED] += 1.0  # per MjData: no atomics, no sharing
+        if apply_block(block, _f64_pointer(_read_i64(di + o_qpos)),
+                       _f64_pointer(_read_i64(di + o_qvel)), _f64_pointer(_read_i64(di + o_ctrl)),
+                       _f64_pointer(_read_i64(di + o_m)), _f64_pointer(_read_i64(di + o_qld)),
+                       _f64_pointer(_read_i64(di + o_dinv)), userdata,
+                       _f64_pointer(_read_i64(di + o_qfrc))):
             factor_m(m, d)
 
     return passive, off
@@ -679,6 +847,12 @@ def mass_matrix_indices(model: mujoco.MjModel, dof: int) -> list[int]:
     return out
 
 
+def hull_is_root(model: mujoco.MjModel, dof: int) -> bool:
+    """True if the free joint at ``dof`` has no parent dof: its 6x6 block of the factor
+    ``qLD`` then depends on nothing above it, and the hook refactors it alone."""
+    return int(model.dof_parentid[dof]) == -1
+
+
 def _whole(x) -> str:
     return str(int(x)) if np.isfinite(x) and x == int(x) else repr(float(x))
 
@@ -716,7 +890,10 @@ def block_problems(model: mujoco.MjModel) -> list[str]:
         if block[k] != actual:
             problems.append(f"the block was packed for {label} {_whole(block[k])}, the "
                             f"model's {label} is {actual}")
-    code = unfit_code(block, model.nq, model.nv, model.nu, model.nM, model.nC)
+    code = unfit_code(block, model.nq, model.nv, model.nu, model.nM, model.nC, model.nuserdata)
+    if code & UNFIT_USERDATA:
+        problems.append(f"the hook keeps {MARK_SIZE} values in userdata from address "
+                        f"{_whole(block[H_UDATA])}, the model's nuserdata is {model.nuserdata}")
     for bit in (UNFIT_HULL, UNFIT_FIN, UNFIT_CTRL, UNFIT_MIDX):
         if code & bit:
             problems.append(f"a {UNFIT_NAMES[bit]} of the block lies outside the model")
@@ -740,6 +917,10 @@ def block_problems(model: mujoco.MjModel) -> list[str]:
             expected = str(exc)
         if [int(x) for x in block[H_MIDX:H_MIDX + 21]] != expected:
             problems.append("the block's mass-matrix indices are not those of the hull's dofs")
+        if block[H_ROOT] != float(hull_is_root(model, da)):
+            said = "are" if block[H_ROOT] else "are not"
+            problems.append(f"the block says the hull's dofs {said} the root of their tree, "
+                            "the model says otherwise")
     return problems
 
 
@@ -753,22 +934,32 @@ def check_block(model: mujoco.MjModel) -> None:
                              "its block: " + "; ".join(problems))
 
 
-def applied_count() -> int:
-    """How many times, in this process, the hook has applied a block (all models, all
-    threads; atomic). A step of a PETREL model adds at least one (four with RK4)."""
-    return int(_state["applied"][0])
+def applied_count(model: mujoco.MjModel, data: mujoco.MjData) -> int:
+    """How many times the hook has applied ``model``'s block to ``data`` (kept in
+    ``data.userdata``, so per MjData: threads never share it). A step adds at least one (four
+    with RK4); :func:`mujoco.mj_resetData` sets it to zero. 0 for a model without a block."""
+    if not is_petrel_model(model) or model.nnumeric < 1 or model.numeric_size[0] < H_HYDRO:
+        return 0
+    k = int(model.numeric_data[H_UDATA]) + U_APPLIED
+    return int(data.userdata[k]) if 0 <= k < model.nuserdata else 0
 
 
-def check_step(model: mujoco.MjModel, applied_before: int, min_applied: int = 1) -> None:
-    """After stepping ``model``: raise unless the hook applied a block ``min_applied`` times.
+def diverged(data: mujoco.MjData) -> bool:
+    """True if MuJoCo flagged a bad position, velocity or acceleration in ``data`` (its
+    automatic reset, which zeroes the hook's count, follows such a warning)."""
+    return any(data.warning[int(w)].number > 0 for w in (
+        mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+        mujoco.mjtWarning.mjWARN_BADQACC))
 
-    ``applied_before`` is :func:`applied_count` read before the step. Otherwise the step ran
+
+def check_step(model: mujoco.MjModel, ran: int, min_applied: int = 1) -> None:
+    """After stepping ``model``: raise unless the hook applied its block ``min_applied`` times.
+
+    ``ran`` is the rise of :func:`applied_count` over the step(s). Otherwise the step ran
     (in part) without the hook (another passive callback installed mid-way) or with a block
     the hook refused: :class:`~petrel_mj.errors.HookBlockError` or
-    :class:`~petrel_mj.errors.HookError` names which. Other threads' steps can only add to
-    the count, so this never fails a step that was right (it may miss a wrong one then).
+    :class:`~petrel_mj.errors.HookError` names which.
     """
-    ran = applied_count() - applied_before
     if ran >= min_applied and not model.numeric_data[H_STATUS:H_STATUS + 1].any():
         return
     check_block(model)  # names a block the hook would not read or refused
@@ -791,8 +982,8 @@ class BlockGuard:
 
     Built with the model: raises :class:`~petrel_mj.errors.HookBlockError` if its block does
     not fit (:func:`check_block`). :meth:`before_step` (about a microsecond) raises unless
-    the hook is ``mjcb_passive`` and the block still passes the hook's own tests, and
-    returns :func:`applied_count` for :func:`check_step` after the step.
+    the hook is ``mjcb_passive`` and the block still passes the hook's own tests.
+    :meth:`applied` reads the count :func:`check_step` compares after the step.
     """
 
     def __init__(self, model: mujoco.MjModel):
@@ -800,12 +991,16 @@ class BlockGuard:
         self.model = model
         self.block = model.numeric_data  # a view into the model
         self.sizes = (int(model.numeric_size[0]), model.nq, model.nv, model.nu, model.nM,
-                      model.nC)
+                      model.nC, model.nuserdata)
+        self.count = int(self.block[H_UDATA]) + U_APPLIED  # in each MjData's userdata
 
-    def before_step(self, what: str = "the step") -> int:
+    def before_step(self, what: str = "the step") -> None:
         if "ctypes" not in _state or mujoco.get_mjcb_passive() is not _state["ctypes"]:
             require_installed(what)
-        if _block_code(self.block, *self.sizes, _LAYOUT) != 0:
+        if _block_code(self.block, *self.sizes) != 0:
             check_block(self.model)  # names why
             raise HookBlockError("the PETREL hook refuses the model's block")  # not reached
-        return int(_state["applied"][0])
+
+    def applied(self, data: mujoco.MjData) -> int:
+        """:func:`applied_count` of this model's ``data``."""
+        return int(data.userdata[self.count])

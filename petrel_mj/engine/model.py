@@ -111,6 +111,7 @@ def build_spec(params: VehicleParams, *, scene: bool = True, timestep: float = D
     spec.option.timestep = timestep
     spec.option.integrator = INTEGRATORS[integrator]
     spec.option.gravity = [0.0, 0.0, -params.g]
+    spec.nuserdata = max(spec.nuserdata, hook.USERDATA_SIZE)  # the hook's mark and count
     _set_mass_properties(spec, params)
     _set_actuators(spec, params)
     flags_value = _flags_value(flags)
@@ -245,8 +246,10 @@ def _hook_block(model: mujoco.MjModel, params: VehicleParams, flags: int) -> np.
         db_range=params.control_ranges["dB"],
         n_range=params.control_ranges["n"],
         buoyancy=float(model.body_mass.sum()) * params.g,
-        nq=model.nq, nv=model.nv, nu=model.nu, nM=model.nM,
+        nq=model.nq, nv=model.nv, nu=model.nu, nM=model.nM, nC=model.nC,
         m_index=m_index,
+        hull_is_root=hook.hull_is_root(model, da),
+        userdata_address=0,
         added_mass_mj=frames.added_mass_paper_to_mujoco(params.added_mass_matrix()),
         hydro_vector=params.hydro_vector(),
     )

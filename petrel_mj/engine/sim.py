@@ -239,8 +239,9 @@ class Simulation:
         ``nstep`` is at most :data:`MAX_STEPS`.
         """
         nstep = step_count(nstep)
-        applied = self._block.before_step("Simulation.step")
+        self._block.before_step("Simulation.step")
         m, d = self.model, self.data
+        applied = self._block.applied(d)
         before = warning_counts(d)
         t_start = d.time
         kind = mujoco.mjtState.mjSTATE_INTEGRATION
@@ -249,9 +250,10 @@ class Simulation:
         with mujoco_messages() as messages:
             for _ in range(nstep):
                 mujoco.mj_step(m, d)
-            if hook.applied_count() - applied < nstep:
+            ran = self._block.applied(d) - applied
+            if ran < nstep and not hook.diverged(d):  # a divergence is reported below
                 mujoco.mj_setState(m, d, state, kind)  # no state that flew without the hook
-                hook.check_step(m, applied, nstep)  # raises, naming why
+                hook.check_step(m, ran, nstep)  # raises, naming why
             try:
                 check_data(d, before, t_start, messages=messages)
             except SimulationDiverged as first:
@@ -353,13 +355,20 @@ def rollout(model, data, initial_state, control=None, **kwargs):
     Other models pass through untouched.
     """
     models = [model] if isinstance(model, mujoco.MjModel) else list(model)
+    datas = [data] if isinstance(data, mujoco.MjData) else list(data)
     petrel = list({id(m): m for m in models if hook.is_petrel_model(m)}.values())
-    applied = None
     for m in petrel:
-        applied = hook.BlockGuard(m).before_step("the rollout")
+        hook.BlockGuard(m).before_step("the rollout")
+    # each thread steps its own MjData, whose userdata counts that thread's applications
+    model_of = models if len(models) == len(datas) else models[:1] * len(datas)
+
+    def applied():
+        return sum(hook.applied_count(m, d) for m, d in zip(model_of, datas))
+
+    before = applied()
     result = mj_rollout.rollout(model, data, initial_state, control, **kwargs)
     states = np.asarray(result[0])
     nstep = states.shape[-2] if states.ndim >= 2 else 0
-    if petrel and nstep > 0:
-        hook.check_step(petrel[0], applied, nstep)
+    if petrel and nstep > 0 and not any(hook.diverged(d) for d in datas):
+        hook.check_step(petrel[0], applied() - before, nstep)
     return result

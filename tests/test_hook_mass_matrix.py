@@ -1,0 +1,149 @@
+"""The hook's added mass in the mass matrix and its factor: equal to augmenting M and
+refactoring it whole, added once however often the passive stage runs."""
+import copy
+
+import mujoco
+import numpy as np
+import pytest
+
+from petrel_mj import Simulation
+from petrel_mj.engine import hook
+
+HELIX = {"dB": 7.0, "dlp": 0.1, "delta_r": 0.3, "delta_v": 0.4}
+KIND = mujoco.mjtState.mjSTATE_INTEGRATION
+
+
+def _states(n=40, integrator="implicitfast"):
+    """n states along a turning, rolling glide (every attitude term of R nonzero)."""
+    sim = Simulation(integrator=integrator)
+    sim.reset(HELIX, angles=(0.3, -0.4, 0.2))
+    out = []
+    for _ in range(n):
+        sim.step(7)
+        x = np.empty(mujoco.mj_stateSize(sim.model, KIND))
+        mujoco.mj_getState(sim.model, sim.data, x, KIND)
+        out.append(x)
+    return sim, out
+
+
+def _reference(model, x):
+    """M without the hook, plus T^T M_A T (numpy), factored whole by mj_factorM."""
+    data = mujoco.MjData(model)
+    mujoco.mj_setState(model, data, x, KIND)
+    hook.uninstall()
+    try:
+        mujoco.mj_forward(model, data)
+    finally:
+        hook.install()
+    block = model.numeric_data
+    da = int(block[hook.H_DOF])
+    R = data.xmat[model.jnt_bodyid[0]].reshape(3, 3)  # hull body -> world
+    A = block[hook.H_MA:hook.H_MA + 36].reshape(6, 6)
+    T = np.zeros((6, 6))
+    T[:3, :3], T[3:, 3:] = R.T, np.eye(3)  # free-joint velocity -> body velocity
+    B = T.T @ A @ T
+    k = hook.H_MIDX
+    for i in range(6):
+        for j in range(i + 1):
+            data.M[int(block[k])] += B[i, j]
+            k += 1
+    assert da == 0
+    mujoco.mj_factorM(model, data)
+    return data
+
+
+def test_the_hulls_block_is_refactored_exactly_as_a_whole_refactorisation():
+    sim, states = _states()
+    model = sim.model
+    assert model.numeric_data[hook.H_ROOT] == 1.0
+    for x in states:
+        data = mujoco.MjData(model)
+        mujoco.mj_setState(model, data, x, KIND)
+        mujoco.mj_forward(model, data)
+        ref = _reference(model, x)
+        scale = np.abs(ref.qLD).max()
+        assert np.allclose(data.M, ref.M, rtol=1e-15, atol=1e-13 * scale)
+        assert np.abs(data.qLD - ref.qLD).max() <= 1e-12 * scale
+        assert np.allclose(data.qLDiagInv, ref.qLDiagInv, rtol=1e-12, atol=0)
+        # and the accelerations MuJoCo solves with that factor
+        ref_qacc = np.linalg.solve(_dense(model, ref.M), data.qfrc_smooth + data.qfrc_constraint)
+        assert np.allclose(data.qacc, ref_qacc, rtol=1e-10, atol=1e-12)
+
+
+def _dense(model, M):
+    out = np.zeros((model.nv, model.nv))
+    mujoco.mju_sparse2dense(out, M, model.M_rownnz, model.M_rowadr, model.M_colind)
+    return np.tril(out) + np.tril(out, -1).T
+
+
+def test_a_hull_that_is_not_the_root_is_refactored_whole():
+    """The other path (a block with H_ROOT 0 calls mj_factorM): the same factor."""
+    sim, states = _states(10)
+    whole = copy.deepcopy(sim.model)
+    whole.numeric_data[hook.H_ROOT] = 0.0
+    whole.numeric_data[hook.H_CHECK] = hook.block_check(whole.numeric_data)
+    for x in states:
+        a, b = mujoco.MjData(sim.model), mujoco.MjData(whole)
+        for model, data in ((sim.model, a), (whole, b)):
+            mujoco.mj_setState(model, data, x, KIND)
+            mujoco.mj_forward(model, data)
+        scale = np.abs(a.qLD).max()
+        assert np.array_equal(a.M, b.M)
+        assert np.abs(a.qLD - b.qLD).max() <= 1e-12 * scale
+        assert np.allclose(a.qacc, b.qacc, rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize("integrator", ["implicitfast", "rk4", "euler", "implicit"])
+def test_re_evaluating_from_the_velocity_stage_adds_nothing_twice(integrator):
+    """mj_forwardSkip(skipstage=POS) keeps M and its factor: the hook sees its own mark and
+    adds nothing; the accelerations are those of the full evaluation, bit for bit."""
+    sim, states = _states(5, integrator)
+    m, d = sim.model, sim.data
+    for x in states:
+        mujoco.mj_setState(m, d, x, KIND)
+        mujoco.mj_forward(m, d)
+        M, qld, qacc = d.M.copy(), d.qLD.copy(), d.qacc.copy()
+        for _ in range(3):
+            mujoco.mj_forwardSkip(m, d, mujoco.mjtStage.mjSTAGE_POS, 0)
+            assert np.array_equal(d.M, M) and np.array_equal(d.qLD, qld)
+            assert np.array_equal(d.qacc, qacc)
+
+
+def test_finite_difference_jacobians_see_the_added_mass():
+    """mjd_transitionFD perturbs velocities and re-evaluates from the velocity stage (the
+    position stage, which rebuilds M, is skipped): its A matrix must be that of the vehicle
+    with its added mass counted once, equal to central differences of whole steps."""
+    sim, states = _states(1)
+    m = sim.model
+    d = mujoco.MjData(m)
+    mujoco.mj_setState(m, d, states[0], KIND)
+    mujoco.mj_forward(m, d)
+    nx = 2 * m.nv + m.na
+    A = np.zeros((nx, nx))
+    mujoco.mjd_transitionFD(m, d, 1e-6, True, A, None, None, None)
+    for dof in (0, 2, 4):  # world x and z velocity, body pitch rate
+        cols = []
+        for sign in (1, -1):
+            data = mujoco.MjData(m)
+            mujoco.mj_setState(m, data, states[0], KIND)
+            data.qvel[dof] += sign * 1e-6
+            mujoco.mj_step(m, data)
+            cols.append(data.qvel.copy())
+        column = (cols[0] - cols[1]) / 2e-6
+        assert np.allclose(A[m.nv:2 * m.nv, m.nv + dof], column, rtol=1e-5, atol=1e-8), dof
+        assert abs(column[dof] - 1.0) > 1e-6  # the hydrodynamics damp the perturbation
+
+
+def test_a_check_value_vouches_for_the_indices():
+    """block_check refuses a block whose indices do not fit the sizes it records, so a
+    block edited and re-checked by hand to point outside the model is never applied."""
+    block = Simulation().model.numeric_data.copy()
+    assert hook.block_check(block) == block[hook.H_CHECK] > 0
+    for k, value in ((hook.H_DOF, block[hook.H_NV]), (hook.H_MIDX + 3, block[hook.H_NC]),
+                     (hook.H_FIN, block[hook.H_NQ]), (hook.H_CTRL_N, block[hook.H_NU])):
+        edited = block.copy()
+        edited[k] = value
+        assert hook.block_check(edited) == -1.0, k
+    swapped = block.copy()
+    swapped[[hook.H_FIN, hook.H_ROLL]] = block[[hook.H_ROLL, hook.H_FIN]]
+    assert hook.block_check(swapped) not in (-1.0, block[hook.H_CHECK])
