@@ -14,15 +14,25 @@ What the hook does, at MuJoCo's passive stage (MuJoCo body frame x fwd, y port, 
    ``ctrl``; :func:`hydro.hydro_wrench` gives viscous, propeller, buoyancy and
    bladder forces in the paper frame; they are converted once (paper (x, y, z) =
    MuJoCo (x, z, -y)) and added to ``qfrc_passive`` of the hull's free joint.
-2. the added mass M_A enters the mass matrix itself: ``d.M`` is rebuilt
-   (``mj_makeM``, so a re-evaluation that skips the position stage cannot add it
-   twice), T^T M_A T is added to the hull's 6x6 block with T = blockdiag(R^T, I)
-   mapping free-joint velocity (world linear, body angular) to body velocity, and
-   ``mj_factorM`` refactors. The term from differentiating T, -T^T M_A c with
-   c = (-omega x v_body, 0), goes to ``qfrc_passive``; optional Munk terms too.
-   Everything after the passive stage (constraint solver, implicit integrators,
-   every RK4 stage) then uses the augmented matrix: the added mass is exact, not a
-   force lagged by one step (``docs/added_mass.md#mass-matrix``).
+2. the added mass M_A enters the mass matrix itself: T^T M_A T is added to the hull's
+   6x6 block of ``d.M``, with T = blockdiag(R^T, I) mapping free-joint velocity (world
+   linear, body angular) to body velocity, and the factor ``d.qLD`` / ``d.qLDiagInv`` is
+   brought up to date. The hull's free joint is the root of its tree, and MuJoCo's
+   L^T D L factorization eliminates the root last, so only the hull's 21 entries of the
+   factor change: the hook rebuilds that block's Schur complement from them, adds
+   T^T M_A T and refactors the 6x6 block (about 200 flops instead of a whole
+   ``mj_factorM``; a hull below other joints gets ``mj_factorM``). The term from
+   differentiating T, -T^T M_A c with c = (-omega x v_body, 0), goes to
+   ``qfrc_passive``; optional Munk terms too. Everything after the passive stage
+   (constraint solver, implicit integrators, every RK4 stage) then uses the augmented
+   matrix: the added mass is exact, not a force lagged by one step
+   (``docs/added_mass.md#mass-matrix``).
+3. the hook leaves a mark in the MjData's ``userdata`` (from the block's ``H_UDATA``):
+   the 21 augmented entries of M. A re-evaluation that skips the position stage
+   (``mj_forwardSkip`` from the velocity stage, as ``mjd_transitionFD`` does) finds M
+   still equal to the mark and adds nothing twice; a freshly built M cannot equal it, as
+   the mark exceeds the rigid-body M by the added mass. Beside the mark, ``userdata``
+   counts the hook's applications to that MjData (:func:`applied_count`).
 
 Gravity is MuJoCo's own, on every body, so moving the internal masses moves the
 centre of gravity by itself.
@@ -30,26 +40,34 @@ centre of gravity by itself.
 The callback reads mjModel and mjData through byte offsets computed from the C
 declarations in ``mujoco.introspect`` (:func:`offset_of`); at install they must read
 back the addresses and counts the Python bindings expose, or the hook refuses to install.
-``mj_makeM`` and ``mj_factorM`` come from the MuJoCo library the bindings have loaded.
-A block applies only to a model whose nq, nv, nu and nM are those it was packed for.
+It reads them through typed pointers (no numba arrays, so no reference counting in the
+hot path), and ``mj_factorM`` comes from the MuJoCo library the bindings have loaded.
+A block applies only to a model whose nq, nv, nu, nM and nC are those it was packed for
+and whose ``nuserdata`` holds the hook's :data:`USERDATA_SIZE` values.
 
 Refusals are loud (block layout: the ``H_*`` constants below):
 
 * the hook reads a block only if the model's first numeric has the size the block's size
   field gives (checked against ``numeric_size[0]`` and ``nnumericdata`` before any value
   past the first is read), starts with :data:`MAGIC` and carries the check value of its
-  layout fields (:func:`block_check`): a foreign or hand-edited block is never read further;
+  layout fields (:func:`block_check`): a foreign or hand-edited block is never read further.
+  The check value exists only for a block whose indices fit the sizes it records, so the
+  hook, once those sizes are the model's, does not test each index again;
 * for a block it reads but refuses, the hook records why in ``H_STATUS`` (``UNFIT_*`` bits:
   sizes or indices that do not fit the model); a block it applies is never written to, so a
   working model stays bit-for-bit the compiled one;
-* every application adds one, atomically, to a process-wide count (:func:`applied_count`;
-  at least one per ``mj_step`` of a PETREL model, four with RK4), kept outside the models;
+* every application adds one to the count in the MjData's ``userdata``
+  (:func:`applied_count`; at least one per ``mj_step`` of a PETREL model, four with RK4);
 * the project's step functions (:meth:`petrel_mj.engine.sim.Simulation.step`, the task
   ``Physics.step``, :func:`petrel_mj.engine.sim.rollout`) refuse to step while this hook is
   not MuJoCo's ``mjcb_passive`` (:func:`require_installed`) or the block would be refused
   (:func:`block_code`, about a microsecond), and after the step raise unless the count rose
   by the number of steps (:func:`check_step`); each error names the mismatch
   (:func:`block_problems`).
+
+Limitation: ``mjd_transitionFD`` perturbs the controls with the velocity stage skipped,
+so its control columns (B) miss what the hook computes from ``ctrl`` (the bladder's net
+buoyancy and the propeller's thrust and torque); its state columns (A) are right.
 """
 from __future__ import annotations
 

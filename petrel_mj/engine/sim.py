@@ -128,8 +128,11 @@ def step_count(nstep) -> int:
     return nstep
 
 
+_WARNING_INDEX = np.array([i for i, _ in _WARNINGS], dtype=int)
+
+
 def warning_counts(data: mujoco.MjData) -> np.ndarray:
-    return np.array([data.warning[i].number for i, _ in _WARNINGS])
+    return data.warning.number[_WARNING_INDEX]  # a copy (fancy indexing)
 
 
 def check_data(data: mujoco.MjData, before: np.ndarray, t_start: float,
@@ -140,6 +143,10 @@ def check_data(data: mujoco.MjData, before: np.ndarray, t_start: float,
     the error.
     """
     after = warning_counts(data)
+    if not (after > before).any():
+        if np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all():
+            return
+        raise SimulationDiverged(f"{what} diverged after t = {t_start:.4f} s: non-finite state")
     fired = [(name, data.warning[i].lastinfo) for (i, name), b, a in zip(_WARNINGS, before, after)
              if a > b]
     if fired:
@@ -195,6 +202,7 @@ class Simulation:
                                  flags=flags, scene=scene)
         self.data = mujoco.MjData(self.model)
         self._block = hook.BlockGuard(self.model)
+        self._state = np.empty(mujoco.mj_stateSize(self.model, mujoco.mjtState.mjSTATE_INTEGRATION))
         self.index = ModelIndex.of(self.model)
         self._ctrl_ids = np.array([self.index.actuator[n] for n in CONTROL_NAMES])
         self.controls = {name: 0.0 for name in CONTROL_NAMES}
@@ -245,15 +253,20 @@ class Simulation:
         before = warning_counts(d)
         t_start = d.time
         kind = mujoco.mjtState.mjSTATE_INTEGRATION
-        state = np.empty(mujoco.mj_stateSize(m, kind))
+        state = self._state
         mujoco.mj_getState(m, d, state, kind)
         with mujoco_messages() as messages:
-            for _ in range(nstep):
-                mujoco.mj_step(m, d)
-            ran = self._block.applied(d) - applied
-            if ran < nstep and not hook.diverged(d):  # a divergence is reported below
-                mujoco.mj_setState(m, d, state, kind)  # no state that flew without the hook
-                hook.check_step(m, ran, nstep)  # raises, naming why
+            mujoco.mj_step(m, d, nstep=nstep)
+            # MuJoCo's automatic reset (after a bad state) restarts the clock, zeroes the
+            # hook's count and the warnings, then counts the warning that caused it
+            reset = d.time < t_start + (nstep - 0.5) * m.opt.timestep
+            if reset:
+                before = np.zeros_like(before)
+            else:
+                ran = self._block.applied(d) - applied
+                if ran < nstep:
+                    mujoco.mj_setState(m, d, state, kind)  # no state that flew without the hook
+                    hook.check_step(m, ran, nstep)  # raises, naming why
             try:
                 check_data(d, before, t_start, messages=messages)
             except SimulationDiverged as first:
