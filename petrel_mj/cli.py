@@ -361,16 +361,28 @@ def cmd_run(args) -> int:
 
     from petrel_mj import tasks
     from petrel_mj.engine.sim import STATE_COLUMNS
-    from petrel_mj.tasks.controllers import baseline_for, run_episode
+    from petrel_mj.studies import calibration as cal
+    from petrel_mj.tasks.controllers import PAPER_SETTINGS, baseline_for, run_episode
 
     if args.task not in tasks.ALL:
         raise CliError(f"unknown task '{args.task}'; valid tasks: {', '.join(tasks.ALL)}")
     output = _output_file(args.output) if args.output is not None else None
-    task_kwargs = {"random": args.seed}
+    given = tasks.check_task_kwargs(args.task,
+                                    cal.parse_assignments(args.task_kwargs, "--task-kwargs"))
+    controller_kind = args.controller or ("paper" if args.task in PAPER_SETTINGS else "baseline")
+    if controller_kind == "paper" and args.task not in PAPER_SETTINGS:
+        raise CliError(f"--controller paper: task '{args.task}' replays no paper setting (those "
+                       f"that do: {', '.join(PAPER_SETTINGS)}); use --controller baseline")
+    task_kwargs = {}
+    if controller_kind == "paper":
+        setting, replay = PAPER_SETTINGS[args.task]
+        task_kwargs.update(setting)
+    task_kwargs.update(given)  # the user's options win
+    task_kwargs["random"] = args.seed
     if args.vehicle or args.set:
         task_kwargs["vehicle"] = _load_vehicle(args)
     env = tasks.load(args.task, task_kwargs=task_kwargs)
-    controller = baseline_for(env)
+    controller = replay(env) if controller_kind == "paper" else baseline_for(env)
     seconds = args.seconds
     dt = env.control_timestep()
     if seconds is not None and seconds < dt * (1 - 1e-9):
@@ -383,20 +395,35 @@ def cmd_run(args) -> int:
         if output is not None:
             with atomic_output(output) as handle:
                 score, steps = run_episode(env, controller, seconds, progress=progress.update)
-                handle.write(",".join(STATE_COLUMNS) + "\n")
-                np.savetxt(handle, np.array(controller.log), delimiter=",", fmt="%.10g")
+                actuated = env.task.actuated
+                handle.write(",".join(STATE_COLUMNS + tuple(f"action_{n}" for n in actuated)
+                                      + ("reward",)) + "\n")
+                states = np.array(controller.log)
+                # each step's action and the reward it earned beside the state it started
+                # from; the final state has neither
+                extra = np.full((len(states), len(actuated) + 1), np.nan)
+                extra[:steps, :-1] = np.array(controller.actions).reshape(steps, len(actuated))
+                extra[:steps, -1] = controller.rewards
+                np.savetxt(handle, np.hstack([states, extra]), delimiter=",", fmt="%.10g")
         else:
             score, steps = run_episode(env, controller, seconds, progress=progress.update)
     finally:
         progress.close()
+    options = ", ".join(f"{k}={v}" for k, v in task_kwargs.items() if k not in ("random", "vehicle"))
     print(f"{args.task}: {steps} control steps of {env.control_timestep():g} s, "
-          f"mean reward (score) {score:.3f}")
-    paper = controller.paper()
-    print(f"{'metric':<34}{'simulated':>12}  paper")
+          f"mean reward (score) {score:.3f}; controller {controller_kind}"
+          + (f" ({type(controller).__name__}), options {options}" if options else
+             f" ({type(controller).__name__})"))
+    label, reference = controller.reference()
+    print(f"{'metric':<34}{'simulated':>12}  {label}")
     for key, value in controller.metrics().items():
-        ref = paper.get(key, "")
+        ref = reference.get(key, "")
         shown = f"{value:.4g}" if isinstance(value, (float, int, np.floating)) else str(value)
+        ref = f"{ref:.4g}" if isinstance(ref, (float, np.floating)) else str(ref)
         print(f"{key:<34}{shown:>12}  {ref}")
+    if args.task == "helix_roll" and controller_kind == "paper":
+        print("note: the paper's Fig. 5 numbers follow with its probable erratum, "
+              "--set replay.yaw_gravity_sign=-1 (docs/model.md#fig-5)")
     return 0
 
 
@@ -609,17 +636,37 @@ def cmd_view(args) -> int:
 
 
 class _Parser(argparse.ArgumentParser):
-    """Usage errors as one line, like every other error of the CLI."""
+    """Usage errors as one line, like every other error of the CLI (``petrel-mj: error:``
+    once, then the subcommand if there is one)."""
 
     def error(self, message):
-        self.exit(EXIT_USAGE, f"petrel-mj: error: {self.prog}: {message} (see --help)\n")
+        command = self.prog.removeprefix("petrel-mj").strip()
+        where = f"{command}: " if command else ""
+        self.exit(EXIT_USAGE, f"petrel-mj: error: {where}{message} (see --help)\n")
+
+
+DESCRIPTION = ("The PETREL hybrid-driven underwater glider in MuJoCo: simulate it, replay the "
+               "paper's experiments and tasks, render videos and figures, fit and study designs.")
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    from petrel_mj import __version__
+
+    try:
+        mujoco_version = version("mujoco")
+    except PackageNotFoundError:  # pragma: no cover - mujoco is a dependency
+        mujoco_version = "not installed"
+    return f"petrel-mj {__version__} (mujoco {mujoco_version})"
 
 
 def build_parser() -> argparse.ArgumentParser:
     from petrel_mj.analysis.experiments import EXPERIMENTS
     from petrel_mj.engine.model import DEFAULT_TIMESTEP
 
-    parser = _Parser(prog="petrel-mj", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="petrel-mj", description=DESCRIPTION)
+    parser.add_argument("--version", action="version", version=_version())
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("simulate", help="constant-control run, written as CSV in paper frames")
@@ -645,8 +692,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("task", help="task name (see tasks.ALL)")
     p.add_argument("--seconds", type=_positive("--seconds"), default=None,
                    help="simulated seconds (default: the task's time limit)")
-    p.add_argument("--output", default=None, help="CSV of the state every control step")
+    p.add_argument("--output", default=None,
+                   help="CSV: the state every control step, the action and the reward")
     p.add_argument("--seed", type=_seed, default=0)
+    p.add_argument("--controller", choices=["paper", "baseline"], default=None,
+                   help="paper: hold the paper's own setting and compare with the paper "
+                        "(the default for helix_rudder, helix_roll, turning_circle); baseline: "
+                        "the task's feedback controller, compared with its target")
+    p.add_argument("--task-kwargs", action="append", default=[], metavar="KEY=VALUE",
+                   help="a task option, e.g. target_diameter=20 or one_fin=true (repeatable; "
+                        "VALUE read as YAML, checked against the task's options)")
     _vehicle_options(p)
     p.set_defaults(func=cmd_run)
 

@@ -1,98 +1,146 @@
 #!/usr/bin/env python
-"""Benchmark: bare mj_step against the coupled PETREL model, and the 2000 s roll helix.
+"""Benchmark of the whole simulator, every figure measured in this one run.
 
-Prints steps per second of (a) bare ``mj_step`` on the compiled PETREL model with no
-passive hook, (b) the same model with the hydrodynamics hook, their ratio (target:
->= 0.5), for implicitfast and RK4, and the wall time of the 2000 s roll-mass helix
-(Fig. 5) with the MuJoCo engine and the scipy reference solver. All ratios are
-taken within one run on one machine. Medians of ``--repeats`` timings.
+    python scripts/bench.py            # a table for people
+    python scripts/bench.py --json     # one JSON object (the keys below), for machines
+
+Measures:
+
+* ``step_ratio_implicitfast``, ``step_ratio_rk4``: steps per second of the coupled PETREL
+  model (hydrodynamics hook installed) over bare ``mj_step`` of the same compiled model
+  with no passive callback, dt 0.02 s; bare and coupled timings interleaved, medians;
+* ``helix2000_wall_s``, ``helix2000_reference_wall_s``: wall time of the 2000 s roll-mass
+  helix (Fig. 5) with the default MuJoCo settings, 1 s samples, and with the scipy
+  reference solver at its default tolerances; ``helix2000_position_error``: the largest
+  distance between the two hull positions over the run, as a share of the path length
+  (the reference at rtol 1e-9, tighter than 1e-8);
+* ``rollout_steps_per_s_1thread``, ``rollout_steps_per_s_2threads``: the batched
+  ``petrel_mj.rollout`` (scripts/bench_rollout.py);
+* ``render_fps_decorated_640x480``, ``render_fps_default_640x480``: offscreen rendering
+  of the chase camera with the project's underwater scene and with MuJoCo's default
+  scene, and ``video_fps_end_to_end``: frames per second of ``petrel-mj video
+  helix-rudder`` with its defaults, encoding included (scripts/bench_video.py);
+* ``study_sim_designs_per_min``: simulation-based designs (a 600 s glide with its
+  metrics) per minute on 2 workers (scripts/bench_rollout.py).
 """
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import platform
 import statistics
+import sys
 import time
+from pathlib import Path
 
 import mujoco
 import numpy as np
 
-from petrel_mj import Simulation
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from petrel_mj.engine import hook
-from petrel_mj.analysis.experiments import EXPERIMENTS, simulate
-from petrel_mj.params import load
+from petrel_mj import Simulation  # noqa: E402
+from petrel_mj.analysis.experiments import EXPERIMENTS, simulate  # noqa: E402
+from petrel_mj.engine import hook  # noqa: E402
+from petrel_mj.params import load  # noqa: E402
 
 HELIX = EXPERIMENTS["helix-roll"]
 
 
-def steps_per_second(sim: Simulation, nsteps: int, repeats: int) -> float:
-    m, d = sim.model, sim.data
-    rates = []
+def _steps_per_second(sim: Simulation, nsteps: int) -> float:
+    sim.reset(HELIX.controls)
+    t0 = time.perf_counter()
+    for _ in range(nsteps):  # one Python call per step, as a user's loop makes them
+        mujoco.mj_step(sim.model, sim.data)
+    return nsteps / (time.perf_counter() - t0)
+
+
+def step_ratio(integrator: str, nsteps: int = 20000, repeats: int = 9) -> dict:
+    """Bare and coupled steps per second of one model, interleaved, and their ratio."""
+    sim = Simulation(load(), timestep=0.02, integrator=integrator)
+    bare, coupled = [], []
+    try:
+        for _ in range(repeats):
+            hook.uninstall()
+            bare.append(_steps_per_second(sim, nsteps))
+            hook.install()
+            coupled.append(_steps_per_second(sim, nsteps))
+    finally:
+        hook.install()
+    b, c = statistics.median(bare), statistics.median(coupled)
+    return {"bare": b, "coupled": c, "ratio": c / b}
+
+
+def position_error(rows: np.ndarray, reference: np.ndarray) -> float:
+    """Largest distance between two runs' hull positions, over the reference's path length."""
+    gap = np.linalg.norm(rows[:, 1:4] - reference[:, 1:4], axis=1).max()
+    path = np.linalg.norm(np.diff(reference[:, 1:4], axis=0), axis=1).sum()
+    return float(gap / path)
+
+
+def helix(repeats: int = 3) -> dict:
+    params = load()
+    walls = {"mujoco": [], "reference": []}
+    rows = {}
     for _ in range(repeats):
-        sim.reset(HELIX.controls)
-        t0 = time.perf_counter()
-        for _ in range(nsteps):
-            mujoco.mj_step(m, d)
-        rates.append(nsteps / (time.perf_counter() - t0))
-    return statistics.median(rates)
+        for engine in walls:
+            t0 = time.perf_counter()
+            rows[engine] = simulate(params, HELIX.controls, HELIX.duration, engine=engine)
+            walls[engine].append(time.perf_counter() - t0)
+    return {"wall": statistics.median(walls["mujoco"]),
+            "reference_wall": statistics.median(walls["reference"]),
+            "error": position_error(rows["mujoco"], rows["reference"])}
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=20000)
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--quick", action="store_true",
+                        help="fewer repeats (a smoke run, not for reporting)")
     args = parser.parse_args()
-    params = load()
-    print(f"petrel-mj benchmark: mujoco {mujoco.__version__}, numpy {np.__version__}, "
-          f"{platform.processor() or platform.machine()}, python {platform.python_version()}")
-    print(f"{'integrator':<14}{'dt (s)':>8}{'bare steps/s':>16}{'coupled steps/s':>18}{'ratio':>8}")
-    for integrator, dt in (("implicitfast", 0.02), ("rk4", 0.02)):
-        sim = Simulation(params, timestep=dt, integrator=integrator)
-        bare, coupled = [], []
-        for _ in range(args.repeats):  # interleaved, so that machine noise hits both alike
-            hook.uninstall()
-            bare.append(steps_per_second(sim, args.steps, 1))
-            hook.install()
-            coupled.append(steps_per_second(sim, args.steps, 1))
-        b, c = statistics.median(bare), statistics.median(coupled)
-        print(f"{integrator:<14}{dt:>8g}{b:>16,.0f}{c:>18,.0f}{c / b:>8.2f}")
+    say = (lambda *a, **k: None) if args.json else print
+    repeats = 3 if args.quick else 9
 
-    print(f"\nroll-mass helix (Fig. 5), {HELIX.duration:g} s simulated, 1 s samples")
-    for engine in ("mujoco", "reference"):
-        walls = []
-        for _ in range(max(1, args.repeats // 2)):
-            t0 = time.perf_counter()
-            rows = simulate(params, HELIX.controls, HELIX.duration, engine=engine)
-            walls.append(time.perf_counter() - t0)
-        print(f"  {engine:<10} wall {statistics.median(walls):7.3f} s   final u = {rows[-1, 7]:.5f} m/s")
+    from bench_rollout import rollout_steps_per_s, study_sim_designs_per_min
+    from bench_video import render_fps, video_fps_end_to_end
 
-    print("\noffscreen rendering, chase camera, rudder helix (decorated scene: fog, snow, trail)")
-    from petrel_mj.outputs.render import Renderer, backend_message
+    machine = {"mujoco": mujoco.__version__, "numpy": np.__version__,
+               "python": platform.python_version(),
+               "cpu": platform.processor() or platform.machine(), "cpus": os.cpu_count(),
+               "mujoco_gl": os.environ.get("MUJOCO_GL", "")}
+    say("petrel-mj benchmark: " + ", ".join(f"{k} {v}" for k, v in machine.items()))
+    out = {}
+    say(f"{'integrator':<14}{'bare steps/s':>14}{'coupled steps/s':>17}{'ratio':>8}")
+    for integrator in ("implicitfast", "rk4"):
+        r = step_ratio(integrator, repeats=repeats)
+        out[f"step_ratio_{integrator}"] = r["ratio"]
+        say(f"{integrator:<14}{r['bare']:>14,.0f}{r['coupled']:>17,.0f}{r['ratio']:>8.3f}")
 
-    sim = Simulation(params)
-    sim.reset(EXPERIMENTS["helix-rudder"].controls)
-    for width, height in ((640, 480), (320, 240)):
-        with Renderer(sim.model, width, height) as renderer:
-            for _ in range(5):
-                renderer.render(sim.data)
-            nframes = 30
-            t0 = time.perf_counter()
-            for _ in range(nframes):
-                sim.step(25)
-                renderer.render(sim.data)
-            fps = nframes / (time.perf_counter() - t0)
-        print(f"  {width}x{height}: {fps:6.1f} frames/s (0.5 s of simulation between frames)")
-    print(f"  {backend_message()}")
+    h = helix(repeats=1 if args.quick else 3)
+    out.update(helix2000_wall_s=h["wall"], helix2000_reference_wall_s=h["reference_wall"],
+               helix2000_position_error=h["error"])
+    say(f"\nroll-mass helix (Fig. 5), {HELIX.duration:g} s simulated, 1 s samples: MuJoCo "
+        f"{h['wall']:.3f} s, reference {h['reference_wall']:.3f} s "
+        f"({h['reference_wall'] / h['wall']:.1f}x), position error {100 * h['error']:.4f} % "
+        "of the path")
 
-    print("\ndesign study (200 Latin-hypercube designs of studies/design_space.yaml)")
-    import sys
-    from pathlib import Path
+    one, two = rollout_steps_per_s(1), rollout_steps_per_s(2)
+    out.update(rollout_steps_per_s_1thread=one, rollout_steps_per_s_2threads=two)
+    say(f"\nbatched rollout: {one:,.0f} steps/s on 1 thread, {two:,.0f} on 2 ({two / one:.2f}x)")
 
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from bench_study import bench_designs_per_minute
+    decorated, default = render_fps(True), render_fps(False)
+    video = video_fps_end_to_end()
+    out.update(render_fps_decorated_640x480=decorated, render_fps_default_640x480=default,
+               video_fps_end_to_end=video)
+    say(f"\nrendering 640x480, chase camera: underwater scene {decorated:.1f} frames/s, "
+        f"MuJoCo's default scene {default:.1f} ({decorated / default:.0%}); "
+        f"`petrel-mj video helix-rudder` end to end {video:.1f} frames/s")
 
-    bench_designs_per_minute()
+    designs = study_sim_designs_per_min()
+    out["study_sim_designs_per_min"] = designs
+    say(f"\nsimulation-based study designs (600 s glide): {designs:,.0f} per minute on 2 workers")
+    if args.json:
+        print(json.dumps({**out, "machine": machine}, indent=1))
 
 
 if __name__ == "__main__":

@@ -10,12 +10,57 @@ gymnasium is installed (extra ``gym``).
 """
 from __future__ import annotations
 
+import inspect
+import math
+
 import petrel_mj  # noqa: F401  (sets the rendering backend before dm_control is imported)
 from petrel_mj.tasks.physics import DivergedError, Physics
 from petrel_mj.tasks.suite import SUITE
 
 ALL = tuple(SUITE.keys())
 TAGS = {tag: tuple(SUITE.tagged(tag).keys()) for tag in ("paper", "lake", "glide", "thrust", "hybrid")}
+
+
+#: arguments of every task function that are not task options (``load`` takes them apart)
+_NOT_OPTIONS = ("vehicle", "random", "environment_kwargs")
+#: the type of options whose default is None (drawn at random or built in when not given)
+_NONE_DEFAULT_TYPES = {"target_diameter": float, "target_pitch": float, "path": list}
+
+
+def task_options(name: str) -> dict:
+    """``{option: default}`` of task ``name``: what ``task_kwargs`` may set besides the
+    ``random`` seed and the ``vehicle``."""
+    if name not in SUITE:
+        raise ValueError(f"unknown task '{name}'; valid tasks: {', '.join(ALL)}")
+    return {k: p.default for k, p in inspect.signature(SUITE[name]).parameters.items()
+            if k not in _NOT_OPTIONS}
+
+
+def check_task_kwargs(name: str, kwargs: dict) -> dict:
+    """``kwargs`` if each is an option of task ``name`` with a value of its type (a bool for a
+    bool option, a finite number for a number, a list for a path); else ValueError naming the
+    key, the value and what is valid."""
+    options = task_options(name)
+    for key, value in kwargs.items():
+        if key not in options:
+            raise ValueError(f"task '{name}' has no option '{key}' (options: "
+                             f"{', '.join(options) or 'none'})")
+        default = options[key]
+        kind = _NONE_DEFAULT_TYPES.get(key, object) if default is None else type(default)
+        if kind is bool:
+            ok = isinstance(value, bool)
+        elif kind in (int, float):
+            ok = (isinstance(value, (int, float)) and not isinstance(value, bool)
+                  and math.isfinite(value))
+        elif kind in (list, tuple):
+            ok = isinstance(value, (list, tuple))
+        else:
+            ok = value is not None
+        if not ok:
+            want = {bool: "true or false", int: "a finite number", float: "a finite number",
+                    list: "a list", tuple: "a list"}.get(kind, "a value")
+            raise ValueError(f"task '{name}' option '{key}' must be {want}, got {value!r}")
+    return dict(kwargs)
 
 
 def load(name: str, task_kwargs=None, environment_kwargs=None):
@@ -36,4 +81,4 @@ except ImportError:  # pragma: no cover - gymnasium absent
 else:
     _gym_env.register_all()
 
-__all__ = ["ALL", "TAGS", "DivergedError", "Physics", "load"]
+__all__ = ["ALL", "TAGS", "DivergedError", "Physics", "check_task_kwargs", "load", "task_options"]

@@ -13,6 +13,7 @@ import numpy as np
 
 from petrel_mj import paper
 from petrel_mj.analysis.equilibrium import eq11_speed
+from petrel_mj.analysis.experiments import EXPERIMENTS
 from petrel_mj.analysis.steady import pitch_response
 from petrel_mj.params import bladder_dB, mass_properties
 from petrel_mj.tasks.suite import (DepthHold, Helix, ModeSwitch, PitchStep, Profile, TurnEstimator,
@@ -42,10 +43,10 @@ class Controller:
         self.task = env.task
         self.physics = env.physics
         self.params = self.task.params
-        self.log = []
+        self.reset()
 
     def reset(self):
-        self.log = []
+        self.log, self.actions, self.rewards = [], [], []
 
     def __call__(self, timestep) -> np.ndarray:
         raise NotImplementedError
@@ -60,6 +61,11 @@ class Controller:
 
     def paper(self) -> dict:
         return {}
+
+    def reference(self) -> tuple[str, dict]:
+        """What :meth:`metrics` is compared with: ("paper", the paper's numbers for this
+        setting), or ("target", the task's own target where the controller tracks one)."""
+        return "paper", self.paper()
 
 
 class PitchStepBaseline(Controller):
@@ -116,6 +122,35 @@ class HelixBaseline(Controller):
     def paper(self):
         experiment = "helix_roll" if self.task.steer == "roll" else "helix_rudder"
         return {"turning_diameter_m": paper.targets(experiment)["diameter_m"]}
+
+    def reference(self):
+        """The tracked target (drawn at random unless given): the paper turned with
+        constant controls (:class:`HelixReplay`), so its diameter is not this run's."""
+        return "target", {"turning_diameter_m": self.task.target_diameter}
+
+
+class HelixReplay(Controller):
+    """The paper's own setting of Fig. 5 or 6: the steering control held at the experiment's
+    value (``petrel_mj.analysis.experiments.EXPERIMENTS``), compared with the paper's figures."""
+
+    def __init__(self, env):
+        super().__init__(env)
+        self.experiment = EXPERIMENTS["helix-roll" if self.task.steer == "roll" else "helix-rudder"]
+        self.action = np.array([self.experiment.controls[n] for n in self.task.actuated])
+
+    def __call__(self, timestep):
+        self.record()
+        return self.action.copy()
+
+    def metrics(self):
+        est = self.task.estimator
+        return {"turning_diameter_m": est.diameter, "rise_per_turn_m": est.rise_per_turn,
+                "period_s": 2 * math.pi / abs(est.turn_rate) if est.turn_rate else math.inf}
+
+    def paper(self):
+        p = self.experiment.paper
+        return {"turning_diameter_m": p["diameter_m"], "rise_per_turn_m": p["rise_per_turn_m"],
+                "period_s": p["period_s"]}
 
 
 class TurningCircleBaseline(Controller):
@@ -303,6 +338,16 @@ BASELINES = {
 }
 
 
+#: tasks that replay a paper experiment: the task options of the paper's own setting and the
+#: controller that holds it (``petrel-mj run`` uses them unless ``--controller baseline``)
+PAPER_SETTINGS = {
+    "helix_rudder": ({"target_diameter": paper.targets("helix_rudder")["diameter_m"]}, HelixReplay),
+    "helix_roll": ({"target_diameter": paper.targets("helix_roll")["diameter_m"]}, HelixReplay),
+    # the pool's 40 m was measured with one vertical fin in the water (Fig. 9)
+    "turning_circle": ({"one_fin": True}, TurningCircleBaseline),
+}
+
+
 def baseline_for(env) -> Controller:
     """The baseline controller of ``env``'s task."""
     for cls, controller in BASELINES.items():
@@ -313,6 +358,9 @@ def baseline_for(env) -> Controller:
 
 def run_episode(env, controller: Controller, seconds: float | None = None, progress=None):
     """Run one episode (or ``seconds`` of it); returns (mean reward, number of steps).
+
+    The controller keeps the episode: ``log`` (the state at each control step and at the
+    end), ``actions`` and ``rewards`` (one per step, the reward the step earned).
 
     ``seconds`` must cover at least one control step (ValueError otherwise: no metrics of
     a run that never stepped); beyond the task's time limit the episode ends there.
@@ -327,7 +375,10 @@ def run_episode(env, controller: Controller, seconds: float | None = None, progr
     total, steps = 0.0, 0
     limit = math.inf if seconds is None else max(1, int(round(seconds / dt)))
     while not timestep.last() and steps < limit:
-        timestep = env.step(controller(timestep))
+        action = controller(timestep)
+        timestep = env.step(action)
+        controller.actions.append(np.array(action, dtype=float))
+        controller.rewards.append(timestep.reward or 0.0)
         total += timestep.reward or 0.0
         steps += 1
         if progress is not None:
