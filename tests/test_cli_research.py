@@ -1,0 +1,122 @@
+"""The command line as a researcher uses it: `run` compares like with like, task options
+are typed and checked, the CSV has the actions and rewards, one error prefix, --version."""
+import csv
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from petrel_mj import cli, paper, tasks
+
+PETREL_MJ = [sys.executable, "-m", "petrel_mj.cli"]
+
+
+def _run(*argv):
+    proc = subprocess.run(PETREL_MJ + list(argv), capture_output=True, text=True, timeout=600)
+    return proc.returncode, proc.stdout, proc.stderr
+
+
+def _table(out: str) -> dict:
+    """{metric: (simulated, reference)} of `petrel-mj run`'s table."""
+    lines = out.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("metric"))
+    rows = {}
+    for line in lines[start + 1:]:
+        parts = line.split()
+        if len(parts) >= 2 and not line.startswith("note"):
+            rows[parts[0]] = (float(parts[1]), float(parts[2]) if len(parts) > 2 else None)
+    return rows, lines[start].split()[-1]
+
+
+def test_run_helix_rudder_replays_the_papers_setting_and_compares_with_its_125_m():
+    """Before: the task drew its target at random (30.26 m with seed 0) and printed it
+    beside the paper's 12.5 m."""
+    rc, out, err = _run("run", "helix_rudder")
+    assert rc == 0, err
+    rows, label = _table(out)
+    assert label == "paper"
+    simulated, ref = rows["turning_diameter_m"]
+    assert ref == paper.targets("helix_rudder")["diameter_m"] == 12.5
+    assert abs(simulated - 12.11) < 0.05  # the same as `petrel-mj experiment helix-rudder`
+    assert rows["period_s"][1] == paper.targets("helix_rudder")["period_s"]
+    # the same for every seed: the setting is the paper's, not a draw
+    rc, out1, _ = _run("run", "helix_rudder", "--seed", "1", "--seconds", "300")
+    rc, out2, _ = _run("run", "helix_rudder", "--seed", "2", "--seconds", "300")
+    assert abs(_table(out1)[0]["turning_diameter_m"][0] - _table(out2)[0]["turning_diameter_m"][0]) < 0.5
+
+
+def test_a_tracked_random_target_is_compared_with_that_target():
+    rc, out, err = _run("run", "helix_rudder", "--controller", "baseline", "--seed", "1",
+                        "--seconds", "400")
+    assert rc == 0, err
+    rows, label = _table(out)
+    assert label == "target"
+    simulated, target = rows["turning_diameter_m"]
+    assert target != 12.5 and abs(simulated - target) < 0.05 * target
+
+
+def test_turning_circle_compares_one_fin_wet_with_the_pools_40_m():
+    rc, out, err = _run("run", "turning_circle")
+    assert rc == 0, err
+    assert "one_fin=True" in out
+    simulated, ref = _table(out)[0]["turning_diameter_m"]
+    assert ref == 40 and 45 < simulated < 55  # both fins give 25 m
+    rc, out, err = _run("run", "turning_circle", "--task-kwargs", "one_fin=false")
+    assert rc == 0, err
+    assert 22 < _table(out)[0]["turning_diameter_m"][0] < 28
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["run", "helix_rudder", "--task-kwargs", "bad=1"], "has no option 'bad' (options: target_diameter)"),
+    (["run", "turning_circle", "--task-kwargs", "one_fin=3"], "'one_fin' must be true or false, got 3"),
+    (["run", "helix_roll", "--task-kwargs", "target_diameter=abc"], "must be a finite number"),
+    (["run", "helix_roll", "--task-kwargs", "target_diameter"], "is not KEY=VALUE"),
+    (["run", "pitch_step", "--controller", "paper"], "replays no paper setting"),
+])
+def test_task_options_are_checked_and_named(argv, message, capsys):
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("petrel-mj: error:") == 1 and message in err
+
+
+def test_task_options_know_every_task():
+    for name in tasks.ALL:
+        options = tasks.task_options(name)
+        assert not {"vehicle", "random", "environment_kwargs"} & set(options)
+        tasks.check_task_kwargs(name, {})  # no option is required
+    assert tasks.task_options("turning_circle")["one_fin"] is False
+
+
+def test_run_csv_has_the_action_and_reward_of_each_step(tmp_path):
+    out = tmp_path / "run.csv"
+    rc, _, err = _run("run", "pitch_step", "--seconds", "2", "--output", str(out),
+                      "--task-kwargs", "target_pitch=0.1")
+    assert rc == 0, err
+    with open(out) as handle:
+        header = next(csv.reader(handle))
+    assert header[-2:] == ["action_delta_h", "reward"] and header[0] == "t"
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
+    assert data.shape == (11, len(header))  # 10 control steps of 0.2 s and the final state
+    assert np.isfinite(data[:-1, -2:]).all() and np.isnan(data[-1, -2:]).all()
+    assert ((0 <= data[:-1, -1]) & (data[:-1, -1] <= 1)).all()  # rewards are in [0, 1]
+    assert np.allclose(np.diff(data[:, 0]), 0.2)
+
+
+def test_errors_print_the_prefix_once(capsys):
+    for argv in (["bogus"], ["run", "--bogus"], ["simulate", "--duration", "x"]):
+        with pytest.raises(SystemExit) as exit_info:
+            cli.main(argv)
+        assert exit_info.value.code == 2
+        err = capsys.readouterr().err
+        assert err.count("petrel-mj") == 1 and err.startswith("petrel-mj: error: "), err
+
+
+def test_version_and_plain_help():
+    from petrel_mj import __version__
+
+    rc, out, _ = _run("--version")
+    assert rc == 0 and out.startswith(f"petrel-mj {__version__} (mujoco ")
+    for command in ([], ["study"], ["run"], ["simulate"]):
+        rc, out, _ = _run(*command, "--help")
+        assert rc == 0 and "``" not in out and ":func:" not in out
