@@ -29,7 +29,27 @@ def _plt():
     return plt
 
 
+def overlaps(fig) -> list[str]:
+    """The annotation boxes and legends of ``fig`` that cover part of an axes' plotting
+    area (where the traces are): each is drawn outside them, so the list should be empty."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    areas = [ax.get_window_extent(renderer) for ax in fig.axes]
+    out = []
+    for artist in getattr(fig, "petrel_notes", []):
+        box = artist.get_window_extent(renderer)
+        for k, area in enumerate(areas):
+            if box.overlaps(area):
+                text = artist.get_text() if hasattr(artist, "get_text") else type(artist).__name__
+                first = text.splitlines()[0] if text else ""
+                out.append(f"{first!r} over axes {k}")
+    return out
+
+
 def _save(fig, directory: Path, name: str) -> str:
+    covered = overlaps(fig)
+    if covered:
+        raise RuntimeError(f"figure {name}: annotations over the data: {'; '.join(covered)}")
     path = Path(directory) / f"{name}.png"
     with atomic_path(path, suffix=".tmp.png") as tmp:
         fig.savefig(tmp, dpi=DPI, bbox_inches="tight")
@@ -37,9 +57,23 @@ def _save(fig, directory: Path, name: str) -> str:
     return str(path)
 
 
-def _box(ax, text, loc=(0.02, 0.98)):
-    ax.text(*loc, text, transform=ax.transAxes, va="top", ha="left", fontsize=8, family="monospace",
-            bbox=dict(boxstyle="round", facecolor="white", alpha=0.85))
+def _note(fig, artist):
+    """Remember ``artist`` (a text box, a legend) as an annotation :func:`overlaps` checks."""
+    fig.petrel_notes = getattr(fig, "petrel_notes", []) + [artist]
+    return artist
+
+
+def _box(ax, text):
+    """The paper's numbers beside the axes (right of it, top-aligned), not on the traces."""
+    return _note(ax.figure, ax.text(1.03, 1.0, text, transform=ax.transAxes, va="top", ha="left",
+                                    fontsize=8, family="monospace",
+                                    bbox=dict(boxstyle="round", facecolor="white", alpha=0.85)))
+
+
+def _legend(ax, **kwargs):
+    """The legend right of the axes, below a :func:`_box` if there is one."""
+    return _note(ax.figure, ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.03, 0.45),
+                                      borderaxespad=0.0, **kwargs))
 
 
 def fig4_pitch(directory, scale=1.0, params=None):
@@ -65,9 +99,9 @@ def fig4_pitch(directory, scale=1.0, params=None):
     ax.set_xlabel("t (s)")
     ax.set_ylabel("pitch theta (deg)")
     ax.set_title("Fig. 4: pitch control by the elevators, 800 rev/min")
-    ax.legend(fontsize=7, loc="lower right")
     _box(ax, "paper: fixed wings remove the overshoot and\n"
              "oscillation and raise the pitch reached\nfor the same fin angle")
+    _legend(ax)
     return _save(fig, directory, "fig4_pitch"), out
 
 
@@ -79,15 +113,28 @@ def _helix(directory, name, scale, params=None):
     duration = max(100.0, exp.duration * scale)
     rows, metrics, paper = run_experiment(name, params=params, duration=duration)
     erratum = exp.erratum_vehicle(params)
-    fig = plt.figure(figsize=(6.5, 5.5))
-    ax = fig.add_subplot(projection="3d")
-    ax.plot(rows[:, 1], rows[:, 3], rows[:, 2], lw=1.2, label="model (physical)")
+    fig = plt.figure(figsize=(9.5, 5.5))
+    ax = fig.add_axes((0.0, 0.0, 0.6, 1.0), projection="3d")
     out = {"metrics": metrics, "paper": paper}
+    runs = [("model (physical)", params, rows, metrics, "-")]
     if erratum is not None:
         rows_e, out["erratum"], _ = run_experiment(name, params=erratum, duration=duration)
-        ax.plot(rows_e[:, 1], rows_e[:, 3], rows_e[:, 2], lw=1.0, ls="--",
-                label="paper's erratum: " + ", ".join(f"{k} = {v:g}" for k, v in exp.erratum.items()))
-        ax.legend(fontsize=7, loc="lower right")
+        runs.append(("paper's erratum: " + ", ".join(f"{k} = {v:g}" for k, v in exp.erratum.items()),
+                     erratum, rows_e, out["erratum"], "--"))
+    turns = {}
+    for label, vehicle, run_rows, run_metrics, style in runs:
+        # the figure shows two whole turns (the metrics keep the experiment's duration):
+        # the physical roll helix turns once in about 2265 s, longer than the 2000 s run
+        shown = max(duration, 2.0 * run_metrics["period_s"] * min(1.0, scale)) \
+            if math.isfinite(run_metrics["period_s"]) else duration
+        if shown > run_rows[-1, 0] + 0.5:
+            run_rows = simulate(vehicle, exp.controls, math.ceil(shown))
+        turns[label] = (run_rows[-1, 0]) / run_metrics["period_s"]
+        ax.plot(run_rows[:, 1], run_rows[:, 3], run_rows[:, 2], style,
+                lw=1.2 if style == "-" else 1.0,
+                label=f"{label} ({run_rows[-1, 0]:.0f} s, {turns[label]:.1f} turns)")
+    out["turns_shown"] = turns
+    _note(fig, fig.legend(fontsize=7, loc="lower left", bbox_to_anchor=(0.62, 0.08)))
     ax.set_xlabel("xi (m)")
     ax.set_ylabel("zeta (m)")
     ax.set_zlabel("eta, up (m)")
@@ -104,8 +151,8 @@ def _helix(directory, name, scale, params=None):
                       line("half turn s", "period_s", ".0f", 0.5),
                       line("half rise m", "rise_per_turn_m", ".1f", 0.5),
                       line("u m/s", "u", ".3f"), line("v m/s", "v", ".3f")])
-    ax.text2D(0.0, 1.0, text, transform=ax.transAxes, va="top", fontsize=7, family="monospace",
-              bbox=dict(boxstyle="round", facecolor="white", alpha=0.85))
+    _note(fig, fig.text(0.62, 0.92, text, va="top", ha="left", fontsize=8, family="monospace",
+                        bbox=dict(boxstyle="round", facecolor="white", alpha=0.85)))
     return _save(fig, directory, f"fig{exp.figure.split()[-1].strip('.')}_{name.replace('-', '_')}"), out
 
 
@@ -143,7 +190,7 @@ def fig7_profile(directory, scale=1.0, params=None):
     _box(a1, f"lake trial: {lake['time_to_bottom_s']:g} s to {paper.setting('lake_profile_depth'):g} m, "
              f"{lake['vertical_speed_m_s']:g} m/s, pitch +-{lake['pitch_deg']:g} deg\n"
              f"model:      {m['time_to_bottom_s']:.0f} s to {paper.setting('lake_profile_depth'):g} m, {m['vertical_speed_m_s']:.2f} m/s, "
-             f"pitch +-{m['pitch_deg']:.0f} deg", loc=(0.02, 0.35))
+             f"pitch +-{m['pitch_deg']:.0f} deg")
     return _save(fig, directory, "fig7_profile"), m
 
 
@@ -163,7 +210,7 @@ def fig8_depth(directory, scale=1.0, params=None):
     a2.set_ylabel("speed (m/s)")
     a2.set_xlabel("t (s)")
     _box(a1, f"lake trial: {lake['mean_depth_m']:g} m at {lake['speed_m_s']:g} m/s\nmodel: {m['mean_depth_m']:.2f} m at {m['speed_m_s']:.2f} m/s, "
-             f"max error {m['max_depth_error_after_settling_m']:.2f} m", loc=(0.35, 0.95))
+             f"max error {m['max_depth_error_after_settling_m']:.2f} m")
     return _save(fig, directory, "fig8_depth"), m
 
 
@@ -186,7 +233,7 @@ def fig9_turn_and_path(directory, scale=1.0, params=None):
     a1.set_xlabel("xi (m)")
     a1.set_ylabel("-zeta (m)")
     a1.set_title("Fig. 9: turning circle, rudder 30 deg, 500 rev/min")
-    a1.legend(fontsize=7)
+    _note(fig, a1.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.15)))
     log, controller, _ = _task_run("waypoint", max(100.0, 400.0 * scale), params)
     path = controller.task.path
     a2.plot(path[:, 0], path[:, 1], "o:", color="grey", label="preset path")
@@ -197,7 +244,7 @@ def fig9_turn_and_path(directory, scale=1.0, params=None):
     a2.set_xlabel("x = xi (m)")
     a2.set_ylabel("y = -zeta (m)")
     a2.set_title("Fig. 9: A to B by line-of-sight guidance")
-    a2.legend(fontsize=7)
+    _note(fig, a2.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.32)))
     out["waypoint"] = controller.metrics()
     return _save(fig, directory, "fig9_turn_path"), out
 
