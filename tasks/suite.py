@@ -267,6 +267,7 @@ class Helix(_TurningTask):
     """
 
     control_timestep = 1.0
+    TIME_LIMITS = {"roll": 2000.0, "rudder": 1000.0}  # s
     defaults = {"target_diameter": None, "glide_buoyancy": paper.setting("glide_dB"),
                 "glide_pitch_shift": paper.setting("glide_dlp")}
 
@@ -275,7 +276,7 @@ class Helix(_TurningTask):
             raise ValueError(f"steer must be 'roll' or 'rudder', got {steer!r}")
         self.steer = steer
         self.actuated = ("delta_r",) if steer == "roll" else ("delta_v",)
-        self.time_limit = 2000.0 if steer == "roll" else 1000.0
+        self.time_limit = self.TIME_LIMITS[steer]
         self.target_range = (150.0, 400.0) if steer == "roll" else (12.5, 40.0)
         self.estimator_tau = 120.0 if steer == "roll" else 40.0
         super().__init__(params, random=random, **config)
@@ -503,6 +504,16 @@ class ModeSwitch(PetrelTask):
 
 
 # -------------------------------------------------------------------------------- registry
+def episode_steps(name: str) -> int:
+    """Control steps of one whole episode of task ``name`` with its default time limit and
+    control step, from the task classes (no physics is built)."""
+    task = {"pitch_step": PitchStep, "helix_roll": Helix, "helix_rudder": Helix,
+            "turning_circle": TurningCircle, "profile": Profile, "depth_hold": DepthHold,
+            "waypoint": Waypoint, "mode_switch": ModeSwitch}[name]
+    limit = task.TIME_LIMITS[name.removeprefix("helix_")] if task is Helix else task.time_limit
+    return int(math.ceil(limit / task.control_timestep - 1e-9))
+
+
 def _environment(task: PetrelTask, environment_kwargs):
     physics = Physics.from_params(task.params, timestep=PHYSICS_TIMESTEP)
     kwargs = {"time_limit": task.time_limit, "control_timestep": task.control_timestep,

@@ -482,18 +482,31 @@ def test_gym_helix_rudder(gymnasium):
     env = gymnasium.make("petrel_mj/HelixRudder-v0")
     obs_a, _ = env.reset(seed=3)
     obs_b, _ = env.reset(seed=3)
-    assert np.array_equal(obs_a, obs_b)
+    assert all(np.array_equal(obs_a[k], obs_b[k]) for k in obs_a)
     assert env.observation_space.contains(obs_a)
-    # the flat observation is the dm_env observation in its key order
+    # a Dict keyed by the dm_env observation names, each the dm_env value
     dm_obs = tasks.load("helix_rudder", task_kwargs={"random": 3}).reset().observation
-    assert np.array_equal(obs_a, _flat(dm_obs))
+    assert list(obs_a) == list(dm_obs) == list(env.observation_space.spaces)
+    assert all(np.array_equal(obs_a[k], np.atleast_1d(dm_obs[k])) for k in dm_obs)
     obs_c, _ = env.reset(seed=4)
-    assert not np.array_equal(obs_a, obs_c)
+    assert not np.array_equal(obs_a["heading"], obs_c["heading"])
+    # bounded where the quantity is: heading cosine and sine, roll and pitch
+    assert np.array_equal(env.observation_space["heading"].low, [-1, -1])
+    assert np.isfinite(env.observation_space["roll_pitch"].high).all()
+    assert env.spec.max_episode_steps == 1000  # 1000 s of 1 s control steps
 
+    # actions in [-1, 1], mapped linearly onto the task's physical range
     spec = tasks.load("helix_rudder").action_spec()
-    assert np.array_equal(env.action_space.low, spec.minimum)
-    assert np.array_equal(env.action_space.high, spec.maximum)
     assert env.action_space.shape == spec.shape
+    assert (env.action_space.low == -1).all() and (env.action_space.high == 1).all()
+    core = env.unwrapped
+    assert np.allclose(core.physical_action([-1.0]), spec.minimum)
+    assert np.allclose(core.physical_action([1.0]), spec.maximum)
+    assert np.allclose(core.physical_action([0.0]), 0.5 * (spec.minimum + spec.maximum))
+    assert np.allclose(core.scaled_action(core.physical_action([0.3])), [0.3])
+    env.step(np.array([1.0], np.float32))
+    assert np.isclose(core.dm_env.physics.data.ctrl[core.dm_env.physics.model.actuator("delta_v").id],
+                      spec.maximum[0])
 
     result = env.step(env.action_space.sample())
     assert len(result) == 5
@@ -502,16 +515,24 @@ def test_gym_helix_rudder(gymnasium):
     assert isinstance(reward, float) and 0.0 <= reward <= 1.0
     assert terminated is False and truncated is False
     assert isinstance(info, dict)
+    # one flat vector through Gymnasium's own wrapper
+    flat = gymnasium.wrappers.FlattenObservation(env)
+    vector, _ = flat.reset(seed=3)
+    assert vector.shape == flat.observation_space.shape and vector.ndim == 1
     env.close()
 
 
-def test_gym_env_checker(gymnasium):
+@pytest.mark.parametrize("name", tasks.ALL)
+def test_gym_env_checker(gymnasium, name):
     from gymnasium.utils.env_checker import check_env
-    env = gymnasium.make("petrel_mj/HelixRudder-v0")
+    env = gymnasium.make(tasks.gym_env.gym_id(name), render_mode="rgb_array")
+    assert env.spec.max_episode_steps == tasks.suite.episode_steps(name)
+    assert env.spec.max_episode_steps == int(round(env.unwrapped.dm_env.task.time_limit
+                                                   / env.unwrapped.dm_env.control_timestep()))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         check_env(env.unwrapped)  # includes render_mode="rgb_array" (EGL offscreen)
-    # the only complaints allowed: the observation Box is unbounded, which it is
+    # the only complaints allowed: unbounded observation components, which they are
     others = [str(w.message) for w in caught if "infinity" not in str(w.message)]
     assert not others, others
     env.close()
