@@ -61,12 +61,13 @@ class PetrelGymEnv(gymnasium.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
 
     def __init__(self, task: str, task_kwargs=None, render_mode=None, width=320, height=240,
-                 camera="chase"):
+                 camera="chase", environment_kwargs=None):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.task_name = task
         self._task_kwargs = dict(task_kwargs or {})
-        self._env = _tasks.load(task, task_kwargs=self._task_kwargs)
+        self._environment_kwargs = dict(environment_kwargs or {})  # e.g. a shorter time_limit
+        self._env = self._load(self._task_kwargs)
         obs_spec = self._env.observation_spec()
         bounds = observation_bounds(self._env)
         self.observation_space = spaces.Dict(collections.OrderedDict(  # the dm_env's key order
@@ -77,6 +78,10 @@ class PetrelGymEnv(gymnasium.Env):
         self.action_space = spaces.Box(-1.0, 1.0, shape=action.shape, dtype=np.float32)
         self.render_mode = render_mode
         self._render = (width, height, camera)
+
+    def _load(self, task_kwargs):
+        return _tasks.load(self.task_name, task_kwargs=task_kwargs,
+                           environment_kwargs=self._environment_kwargs)
 
     def physical_action(self, action) -> np.ndarray:
         """The task's action (Table I units) for a scaled action in [-1, 1] (clipped)."""
@@ -98,7 +103,7 @@ class PetrelGymEnv(gymnasium.Env):
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
         if seed is not None:
-            self._env = _tasks.load(self.task_name, task_kwargs={**self._task_kwargs, "random": seed})
+            self._env = self._load({**self._task_kwargs, "random": seed})
         ts = self._env.reset()
         return self._observation(ts.observation), {}
 
