@@ -621,17 +621,74 @@ def cmd_calibrate(args) -> int:
 
 
 def cmd_view(args) -> int:
-    """The interactive MuJoCo viewer with the hydrodynamics hook; needs a display."""
+    """The interactive MuJoCo viewer with the hydrodynamics hook; needs a display.
+
+    With ``--seconds`` the viewer is driven from here instead (``mujoco.viewer.launch_passive``):
+    the vehicle flies that many simulated seconds at ``--speed`` times real time with the
+    hydrodynamics, ``--screenshot`` saves the display as a PNG, and the window closes.
+    """
+    import numpy as np
+
     from petrel_mj.engine.sim import Simulation
 
     if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY") and sys.platform.startswith("linux"):
         raise CliError("the interactive viewer needs a display (DISPLAY is not set); "
                        "use 'petrel-mj video' for offscreen rendering")
+    screenshot = _output_file(args.screenshot, "--screenshot", ".tmp.png") \
+        if args.screenshot is not None else None
+    if screenshot is not None and args.seconds is None:
+        raise CliError("--screenshot needs --seconds (the interactive viewer runs until closed)")
     import mujoco.viewer
 
     sim = Simulation(_load_vehicle(args))
     sim.reset(parse_controls(args.controls))
-    mujoco.viewer.launch(sim.model, sim.data)  # the viewer's control panel drives data.ctrl
+    if args.seconds is None:
+        mujoco.viewer.launch(sim.model, sim.data)  # the viewer's control panel drives data.ctrl
+        return 0
+    import time
+
+    chunk = max(1, int(round(1.0 / 60.0 * args.speed / sim.timestep)))  # about 60 frames/s
+    steps = int(round(args.seconds / sim.timestep))
+    start = time.perf_counter()
+    import threading
+
+    before = set(threading.enumerate())
+    viewer = mujoco.viewer.launch_passive(sim.model, sim.data, show_left_ui=False,
+                                          show_right_ui=False)
+    window_threads = set(threading.enumerate()) - before  # the viewer's own (a daemon)
+    try:
+        with viewer.lock():  # follow the hull, as the chase camera of the videos does
+            viewer.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+            viewer.cam.trackbodyid = sim.model.body("hull").id
+            viewer.cam.distance, viewer.cam.elevation, viewer.cam.azimuth = 6.0, -15.0, 150.0
+        done = 0
+        while done < steps and viewer.is_running():
+            n = min(chunk, steps - done)
+            with viewer.lock():
+                sim.step(n)  # the project's checked step: the hook must have run
+            done += n
+            viewer.sync()
+            ahead = done * sim.timestep / args.speed - (time.perf_counter() - start)
+            if ahead > 0:
+                time.sleep(ahead)
+        if screenshot is not None:
+            viewer.sync()
+            time.sleep(0.5)  # let the window draw its last frame
+            from PIL import ImageGrab
+
+            image = ImageGrab.grab(xdisplay=os.environ.get("DISPLAY"))
+            with atomic_path(screenshot, suffix=".tmp.png") as tmp:
+                image.save(tmp, format="PNG")
+    finally:
+        # the window closes on the viewer's own thread: wait for it to end, so that the
+        # process does not exit while it still draws (a crash in GLX otherwise)
+        viewer.close()
+        for thread in window_threads:
+            thread.join(timeout=10.0)
+    state = sim.paper_state()
+    print(f"view: {done * sim.timestep:g} s simulated in {time.perf_counter() - start:.1f} s; "
+          f"depth {-state[2]:.2f} m, speed {np.linalg.norm(state[7:10]):.3f} m/s"
+          + (f"; screenshot {screenshot}" if screenshot is not None else ""))
     return 0
 
 
@@ -748,6 +805,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("view", help="interactive MuJoCo viewer with the hydrodynamics (needs a display)")
     p.add_argument("--controls", default="", help="initial controls, e.g. dB=7,dlp=0.1")
+    p.add_argument("--seconds", type=_positive("--seconds"), default=None,
+                   help="fly this many simulated seconds, then close (default: until closed)")
+    p.add_argument("--speed", type=_positive("--speed"), default=1.0,
+                   help="with --seconds: simulated seconds per wall second")
+    p.add_argument("--screenshot", default=None, help="with --seconds: PNG of the display at the end")
     _vehicle_options(p)
     p.set_defaults(func=cmd_view)
 
