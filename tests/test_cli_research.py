@@ -120,3 +120,29 @@ def test_version_and_plain_help():
     for command in ([], ["study"], ["run"], ["simulate"]):
         rc, out, _ = _run(*command, "--help")
         assert rc == 0 and "``" not in out and ":func:" not in out
+
+
+def test_a_study_writes_beside_the_working_directory_not_the_study_file(tmp_path, monkeypatch):
+    """Before: the default store was <study dir>/<name>/, inside the package or the source
+    tree for the shipped studies."""
+    from pathlib import Path
+
+    from petrel_mj.studies.runner import main
+
+    source = Path(__file__).parent / "data" / "small_study.yaml"
+    study_dir = tmp_path / "read_only_place"
+    study_dir.mkdir()
+    study = study_dir / "small.yaml"
+    study.write_text(source.read_text())
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    assert main([str(study), "--backend", "serial", "--no-report", "--no-progress"]) == 0
+    assert list(study_dir.iterdir()) == [study]  # nothing beside the study file
+    (folder,) = [p for p in work.iterdir() if p.is_dir()]
+    assert (folder / f"{folder.name}.sqlite").is_file() and (folder / f"{folder.name}.csv").is_file()
+    # --output DIR: the store and its exports go into that folder
+    out = tmp_path / "elsewhere"
+    assert main([str(study), "--backend", "serial", "--no-report", "--no-progress",
+                 "--output", str(out)]) == 0
+    assert (out / f"{folder.name}.sqlite").is_file() and (out / f"{folder.name}.csv").is_file()

@@ -7,7 +7,7 @@ store, and at the end exports a CSV, plots and a markdown summary beside the sto
 
 The study file (YAML; every error names its line)::
 
-    name: steering                # names the output folder: <study dir>/<name>/
+    name: steering                # names the output folder: ./<name>/ (or --output DIR)
     description: >                # free text, shown in summary.md
       Rudder against roll-mass steering.
     vehicle: null                 # vehicle YAML relative to this file (default: the paper's PETREL)
@@ -105,7 +105,14 @@ EXIT_FAILED = 1  # the study ran, but some designs failed (stored with status fa
 
 
 def store_path(study: Study, output=None) -> Path:
-    return Path(output) if output else study.default_store()
+    """The SQLite store: ``output`` if it names a ``.sqlite`` file, ``output/<name>.sqlite``
+    if it names a folder, else ``./<name>/<name>.sqlite`` in the working directory."""
+    if not output:
+        return study.default_store()
+    output = Path(output)
+    if output.suffix == ".sqlite":
+        return output
+    return output / f"{study.name}.sqlite"
 
 
 def export_csv(study: Study, store: Store, path: Path | None = None) -> Path:
@@ -249,8 +256,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="continue a stopped study: finished designs are kept, not recomputed")
     parser.add_argument("--overwrite", action="store_true", help="delete an existing store first")
     parser.add_argument("--output", default=None,
-                        help="SQLite store (default: <study dir>/<name>/<name>.sqlite); the CSV, "
-                             "plots and summary.md go beside it")
+                        help="folder for the results, or the SQLite store FILE.sqlite (default: "
+                             "./<name>/ in the working directory); the store, CSV, plots and "
+                             "summary.md go there")
     parser.add_argument("--no-report", dest="report", action="store_false",
                         help="skip plots and summary.md (the CSV is always written)")
     parser.add_argument("--report-only", action="store_true",

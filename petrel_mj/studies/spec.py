@@ -207,7 +207,9 @@ class Study:
                 "power": self.power}
 
     def default_output_dir(self) -> Path:
-        return self.directory / self.name
+        """``./<name>/`` in the working directory: never beside the study file, which may
+        lie in an installed package or a source tree (``--output`` chooses elsewhere)."""
+        return Path.cwd() / self.name
 
     def default_store(self) -> Path:
         return self.default_output_dir() / f"{self.name}.sqlite"
