@@ -146,3 +146,38 @@ def test_a_study_writes_beside_the_working_directory_not_the_study_file(tmp_path
     assert main([str(study), "--backend", "serial", "--no-report", "--no-progress",
                  "--output", str(out)]) == 0
     assert (out / f"{folder.name}.sqlite").is_file() and (out / f"{folder.name}.csv").is_file()
+
+
+def test_parquet_export_round_trips_the_csv_with_the_study_in_its_metadata(tmp_path):
+    import json
+    from pathlib import Path
+
+    pd = pytest.importorskip("pandas")
+    pq = pytest.importorskip("pyarrow.parquet")
+    from petrel_mj.studies.runner import main
+
+    study = tmp_path / "small.yaml"
+    study.write_text((Path(__file__).parent / "data" / "small_study.yaml").read_text())
+    out = tmp_path / "out"
+    assert main([str(study), "--backend", "serial", "--no-report", "--no-progress",
+                 "--output", str(out), "--export", "parquet"]) == 0
+    (parquet,) = out.glob("*.parquet")
+    csv_table = pd.read_csv(parquet.with_suffix(".csv"))
+    table = pd.read_parquet(parquet)
+    assert list(table.columns) == list(csv_table.columns) and len(table) == len(csv_table) > 0
+    for column in table.columns:
+        a, b = table[column], csv_table[column]
+        if a.dtype.kind == "f" or b.dtype.kind == "f":
+            assert np.allclose(a.astype(float), b.astype(float), rtol=0, atol=0, equal_nan=True), column
+        else:
+            assert [None if pd.isna(x) else x for x in a] == [None if pd.isna(x) else x for x in b], column
+    assert table["design_id"].dtype == np.int64
+    meta = pq.read_schema(parquet).metadata
+    study_meta = json.loads(meta[b"petrel_mj.study"])
+    assert study_meta["name"] == parquet.stem and len(study_meta["content_hash"]) == 64
+    assert [m["column"] for m in study_meta["metrics"]] == [c for c in json.loads(meta[b"petrel_mj.units"])]
+    # --report-only rewrites it from the store, no simulation
+    parquet.unlink()
+    assert main([str(study), "--report-only", "--no-report", "--output", str(out),
+                 "--export", "parquet"]) == 0
+    assert parquet.is_file()

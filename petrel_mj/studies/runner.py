@@ -86,8 +86,9 @@ from petrel_mj.errors import PetrelError
 from petrel_mj.studies.backends import BACKENDS, make_backend
 from petrel_mj.studies.samplers import OptunaDriver, design_count, design_sequence
 from petrel_mj.studies.spec import Study, StudyError, load_study
-from petrel_mj.studies.store import Store, write_csv_atomic
-from petrel_mj.studies.summary import pareto_mask, write_report
+from petrel_mj.studies.export import FORMATS, export, export_csv
+from petrel_mj.studies.store import Store
+from petrel_mj.studies.summary import write_report
 
 __all__ = [
     "Study",
@@ -115,18 +116,6 @@ def store_path(study: Study, output=None) -> Path:
     return output / f"{study.name}.sqlite"
 
 
-def export_csv(study: Study, store: Store, path: Path | None = None) -> Path:
-    """All stored designs in id order (with a Pareto flag when the study has objectives)."""
-    path = Path(path) if path else store.path.with_suffix(".csv")
-    header = store.columns()
-    rows = store.rows()
-    if study.objectives:
-        mask = pareto_mask(store.records(), study.objectives)
-        header = header + ["pareto"]
-        rows = [tuple(r) + (1 if m else 0,) for r, m in zip(rows, mask)]
-    return write_csv_atomic(path, header, rows)
-
-
 def plan(study: Study, output=None) -> str:
     """What a run of ``study`` would do (``--dry-run``)."""
     lines = [f"study {study.name} ({study.source}), content hash {study.hash[:12]}",
@@ -144,11 +133,12 @@ def plan(study: Study, output=None) -> str:
 def run_study(study, *, backend: str = "local", workers: int | None = None,
               address: str | None = None, resume: bool = False, overwrite: bool = False,
               output=None, progress: bool | None = None, report: bool = True,
-              log=None) -> dict:
+              log=None, export_formats=("csv",)) -> dict:
     """Run a study (a :class:`Study` or the path of its file) to the end.
 
     Returns a summary: designs, new (evaluated now), failed, elapsed_s,
-    designs_per_minute (of the new ones), and the paths written.
+    designs_per_minute (of the new ones), and the paths written. ``export_formats``: the
+    tables written beside the store (the CSV always; "parquet" too if asked).
     """
     log = log or (lambda text: print(text, file=sys.stderr))
     if not isinstance(study, Study):
@@ -208,8 +198,8 @@ def run_study(study, *, backend: str = "local", workers: int | None = None,
         elapsed = time.perf_counter() - t0
         stored_n = store.count()
         failed = store.failed()
-        csv_path = export_csv(study, store)
-        written = [csv_path]
+        written = export(study, store, export_formats)
+        csv_path = written[0]
         if report:
             written += write_report(study, store, path.parent)
     rate = 60.0 * new / elapsed if new and elapsed > 0 else math.nan
@@ -222,13 +212,13 @@ def run_study(study, *, backend: str = "local", workers: int | None = None,
     return summary
 
 
-def report_only(study, output=None) -> list:
-    """Rewrite the CSV, plots and summary of a finished store, without simulating."""
+def report_only(study, output=None, export_formats=("csv",)) -> list:
+    """Rewrite the tables, plots and summary of a finished store, without simulating."""
     if not isinstance(study, Study):
         study = load_study(study)
     path = store_path(study, output)
     with Store(path, study, readonly=True) as store:
-        return [export_csv(study, store)] + write_report(study, store, path.parent)
+        return export(study, store, export_formats) + write_report(study, store, path.parent)
 
 
 # ------------------------------------------------------------------------------ CLI
@@ -266,6 +256,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dry-run", action="store_true", help="validate the file, print the plan")
     parser.add_argument("--no-progress", dest="progress", action="store_const", const=False,
                         default=None, help="no progress bar even on a terminal")
+    parser.add_argument("--export", action="append", choices=FORMATS, default=[],
+                        help="also write the results as this format beside the store (repeatable; "
+                             "parquet: typed columns, the study in the file's metadata; the CSV "
+                             "is always written)")
 
 
 def cmd_study(args) -> int:
@@ -273,13 +267,21 @@ def cmd_study(args) -> int:
     if args.dry_run:
         print(plan(study, args.output))
         return 0
+    formats = ("csv",) + tuple(f for f in args.export if f != "csv")
     if args.report_only:
-        for p in report_only(study, args.output):
+        for p in report_only(study, args.output, formats):
             print(p)
+        path = store_path(study, args.output)
+        with Store(path, study, readonly=True) as store:
+            failed, designs = store.failed(), store.count()
+        if failed:
+            print(f"petrel-mj: error: study {study.name}: {failed} of {designs} designs failed "
+                  f"(the error column of {path} says why)", file=sys.stderr)
+            return EXIT_FAILED
         return 0
     summary = run_study(study, backend=args.backend, workers=args.workers, address=args.address,
                         resume=args.resume, overwrite=args.overwrite, output=args.output,
-                        progress=args.progress, report=args.report)
+                        progress=args.progress, report=args.report, export_formats=formats)
     for p in summary["written"]:
         print(p)
     if summary["failed"]:
