@@ -8,14 +8,15 @@ import pytest
 
 from petrel_mj import Simulation
 from petrel_mj.engine import hook
+from petrel_mj.engine.model import hydro_flags
 
 HELIX = {"dB": 7.0, "dlp": 0.1, "delta_r": 0.3, "delta_v": 0.4}
 KIND = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
-def _states(n=40, integrator="implicitfast"):
+def _states(n=40, integrator="implicitfast", **flags):
     """n states along a turning, rolling glide (every attitude term of R nonzero)."""
-    sim = Simulation(integrator=integrator)
+    sim = Simulation(integrator=integrator, flags=hydro_flags(**flags))
     sim.reset(HELIX, angles=(0.3, -0.4, 0.2))
     out = []
     for _ in range(n):
@@ -53,7 +54,7 @@ def _reference(model, x):
 
 
 def test_the_hulls_block_is_refactored_exactly_as_a_whole_refactorisation():
-    sim, states = _states()
+    sim, states = _states(implicit_damping=False)  # M_A alone (the damping term: below)
     model = sim.model
     assert model.numeric_data[hook.H_ROOT] == 1.0
     for x in states:
@@ -113,7 +114,9 @@ def test_finite_difference_jacobians_see_the_added_mass():
     """mjd_transitionFD perturbs velocities and re-evaluates from the velocity stage (the
     position stage, which rebuilds M, is skipped): its A matrix must be that of the vehicle
     with its added mass counted once, equal to central differences of whole steps."""
-    sim, states = _states(1)
+    # with the implicit damping the FD passes keep M's damping term at the unperturbed
+    # velocity (second order in dt), so the comparison is made without it
+    sim, states = _states(1, implicit_damping=False)
     m = sim.model
     d = mujoco.MjData(m)
     mujoco.mj_setState(m, d, states[0], KIND)
@@ -147,3 +150,67 @@ def test_a_check_value_vouches_for_the_indices():
     swapped = block.copy()
     swapped[[hook.H_FIN, hook.H_ROLL]] = block[[hook.H_ROLL, hook.H_FIN]]
     assert hook.block_check(swapped) not in (-1.0, block[hook.H_CHECK])
+
+
+def _damping(params, nu_paper, dt):
+    """dt D of hook._implicit_damping written out in numpy (paper axes, diagonal)."""
+    c = params.coefficients
+    u, v, w = nu_paper[:3]
+    speed = np.linalg.norm(nu_paper[:3])
+    hs = 0.5 * params.rho * params.S * dt
+    d = [-2 * hs * c["X0"] * abs(u), hs * speed * c["Ya"], hs * speed * c["Zb"],
+         -hs * speed * params.L ** 2 * c["Kp"], -hs * speed * params.L ** 2 * c["Mq"],
+         -hs * speed * params.L ** 2 * c["Nr"]]
+    return np.maximum(0.0, d)
+
+
+@pytest.mark.parametrize("integrator, applied", [("implicitfast", True), ("implicit", True),
+                                                 ("euler", True), ("rk4", False)])
+def test_the_implicit_damping_term_in_the_mass_matrix(integrator, applied):
+    """M gains T^T (M_A + dt D) T, D the diagonal hydrodynamic damping at the current speed,
+    for the integrators that solve with M (not RK4, whose stages need the true M)."""
+    from petrel_mj import frames
+
+    sim, states = _states(3, integrator)
+    model = sim.model
+    dt = model.opt.timestep
+    for x in states:
+        data = mujoco.MjData(model)
+        mujoco.mj_setState(model, data, x, KIND)
+        mujoco.mj_forward(model, data)
+        ref = _reference(model, x)  # M_A alone
+        _, _, nu = frames.mujoco_free_to_paper(data.qpos[:7], data.qvel[:6])
+        d_paper = _damping(sim.params, nu, dt) if applied else np.zeros(6)
+        # paper (u, v, w, p, q, r) = MuJoCo (x, z, -y, wx, wz, -wy): diagonal entries
+        d_mj = d_paper[[0, 2, 1, 3, 5, 4]]
+        R = data.xmat[model.jnt_bodyid[0]].reshape(3, 3)
+        T = np.zeros((6, 6))
+        T[:3, :3], T[3:, 3:] = R.T, np.eye(3)
+        extra = T.T @ np.diag(d_mj) @ T
+        got = _dense(model, data.M)[:6, :6] - _dense(model, ref.M)[:6, :6]
+        assert np.allclose(got, extra, rtol=1e-9, atol=1e-9 * np.abs(ref.M).max())
+        if applied:
+            assert (d_paper > 0).sum() >= 5  # the term is there (small at glide speed and dt 0.02)
+
+
+def test_the_implicit_damping_keeps_full_thrust_stable_at_large_steps():
+    """At dt = 0.125 s the 8 full-thrust corners of Table I that diverge with the damping
+    explicit run 300 s with it implicit (docs/integrators.md)."""
+    import itertools
+
+    from petrel_mj import load
+
+    params = load()
+    r = params.control_ranges
+    results = {}
+    for implicit in (False, True):
+        sim = Simulation(params, timestep=0.125, flags=hydro_flags(implicit_damping=implicit))
+        failed = 0
+        for dlp, delta_h, delta_v in itertools.product(*[r[k] for k in ("dlp", "delta_h", "delta_v")]):
+            sim.reset({"n": r["n"][1], "dlp": dlp, "delta_h": delta_h, "delta_v": delta_v})
+            try:
+                sim.run(300.0)
+            except Exception:
+                failed += 1
+        results[implicit] = failed
+    assert results[False] > 0 and results[True] == 0, results

@@ -91,15 +91,18 @@ from numba.extending import intrinsic
 
 from petrel_mj.errors import HookBlockError, HookError
 from petrel_mj.hydro.forces import hydro_wrench
+from petrel_mj.hydro.layout import KP, L, MQ, NR, RHO, S, X0, YA, ZB
 
 MAGIC = 73758233.0  # first value of a PETREL hook block ("PETREL" on a phone keypad)
 BLOCK_NAME = "petrel_hook"
 
 # flag bits
-VISCOUS, PROPELLER, HYDROSTATIC, ADDED_MASS, MUNK = 1, 2, 4, 8, 16
-DEFAULT_FLAGS = VISCOUS | PROPELLER | HYDROSTATIC | ADDED_MASS
+VISCOUS, PROPELLER, HYDROSTATIC, ADDED_MASS, MUNK, IMPLICIT_DAMPING = 1, 2, 4, 8, 16, 32
+DEFAULT_FLAGS = VISCOUS | PROPELLER | HYDROSTATIC | ADDED_MASS | IMPLICIT_DAMPING
 FLAG_NAMES = {"viscous": VISCOUS, "propeller": PROPELLER, "hydrostatic": HYDROSTATIC,
-              "added_mass": ADDED_MASS, "munk": MUNK}
+              "added_mass": ADDED_MASS, "munk": MUNK, "implicit_damping": IMPLICIT_DAMPING}
+#: mjtIntegrator values whose step solves with the mass matrix the hook leaves (not RK4)
+_RK4 = int(mujoco.mjtIntegrator.mjINT_RK4)
 
 # block layout (float64 indices). The layout fields, which locate things in the model
 # and the block itself, come first and contiguous, [0, H_LAYOUT_END): the check value
@@ -401,6 +404,7 @@ DATA_ARRAYS = {"qpos": "nq", "qvel": "nv", "ctrl": "nu", "M": "nC", "qLD": "nC",
 MODEL_ARRAYS = {"numeric_data": "nnumericdata"}
 MODEL_INT_ARRAYS = {"numeric_size": "nnumeric"}
 MODEL_SIZES = ("nq", "nv", "nu", "nM", "nC", "nuserdata", "nnumeric", "nnumericdata")
+OPTION_FIELDS = {"timestep": "mjtNum", "integrator": "int"}  # of mjModel.opt
 
 
 def hook_offsets() -> dict:
@@ -416,6 +420,14 @@ def hook_offsets() -> dict:
                 raise RuntimeError(f"petrel_mj.engine.hook: {struct}.{name} is declared "
                                    f"'{declared}', the hook reads it as '{ctype}'")
             out[(struct, name)] = offset_of(struct, name)
+    if str(_field("mjModel", "opt").type) != "mjOption":
+        raise RuntimeError("petrel_mj.engine.hook: mjModel.opt is not an mjOption")
+    for name, ctype in OPTION_FIELDS.items():
+        declared = str(_field("mjOption", name).type)
+        if declared != ctype:
+            raise RuntimeError(f"petrel_mj.engine.hook: mjOption.{name} is declared "
+                               f"'{declared}', the hook reads it as '{ctype}'")
+        out[("mjOption", name)] = offset_of("mjModel", "opt") + offset_of("mjOption", name)
     return out
 
 
@@ -434,6 +446,10 @@ def check_offsets(offsets: dict, model: mujoco.MjModel, data: mujoco.MjData) -> 
         got = word(model, "mjModel", name, ctypes.c_int64)
         if got != getattr(model, name):
             bad.append(f"mjModel.{name} reads {got}, the binding says {getattr(model, name)}")
+    for name, ctype in (("timestep", ctypes.c_double), ("integrator", ctypes.c_int)):
+        got = word(model, "mjOption", name, ctype)
+        if got != getattr(model.opt, name):
+            bad.append(f"mjModel.opt.{name} reads {got}, the binding says {getattr(model.opt, name)}")
     for obj, struct, arrays in ((data, "mjData", DATA_ARRAYS), (model, "mjModel", MODEL_ARRAYS),
                                 (model, "mjModel", MODEL_INT_ARRAYS)):
         for name, count in arrays.items():
@@ -453,6 +469,7 @@ def check_offsets(offsets: dict, model: mujoco.MjModel, data: mujoco.MjData) -> 
 # neighbours in mjModel (an orientation actuator takes 4 controls: nu 5, nactuator 2)
 _PROBE_XML = """<mujoco>
   <size nuserdata="7"/>
+  <option timestep="0.0123" integrator="RK4"/>
   <custom><numeric name="a" data="1 2 3"/><numeric name="b" data="4 5 6"/></custom>
   <worldbody><body><freejoint/><geom size=".1"/>
     <body pos="0 0 1"><joint name="hinge"/><geom size=".1"/>
@@ -507,10 +524,12 @@ def _mujoco_library():
 # numba's cache only notices changes to this file, so an edited force model would keep
 # running its old code (seen). Compiling it costs about 1 s per process.
 @njit(cache=False)
-def apply_block(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc):
+def apply_block(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, damping_dt):
     """Apply the hydrodynamics of one block to one state (forces into ``qfrc``, added mass
     into ``M`` and its factor ``qld``/``qld_diag_inv``, the mark into ``userdata``).
-    Returns True if the caller must refactor M with ``mj_factorM``."""
+    ``damping_dt`` > 0: also add ``damping_dt`` times the hydrodynamic damping to M
+    (:func:`_implicit_damping`). Returns True if the caller must refactor M with
+    ``mj_factorM``."""
     refactor = False
     flags = int(block[H_FLAGS])
     qa = int(block[H_QPOS])
@@ -554,9 +573,17 @@ def apply_block(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc):
         c0 = -(wy * bz - wz * by)
         c1 = -(wz * bx - wx * bz)
         c2 = -(wx * by - wy * bx)
-        fx -= A[0] * c0 + A[1] * c1 + A[2] * c2
-        fy -= A[6] * c0 + A[7] * c1 + A[8] * c2
-        fz -= A[12] * c0 + A[13] * c1 + A[14] * c2
+        extra = _scratch6()  # added to M_A's diagonal (MuJoCo body axes)
+        if damping_dt > 0.0:
+            _implicit_damping(extra, damping_dt, bx, by, bz, c)
+        else:
+            for k in range(6):
+                extra[k] = 0.0
+        # the same correction for the damping in M: it acts on the change of the body
+        # velocity, not on that of the world-frame velocity (which turns with the hull)
+        fx -= A[0] * c0 + A[1] * c1 + A[2] * c2 + extra[0] * c0
+        fy -= A[6] * c0 + A[7] * c1 + A[8] * c2 + extra[1] * c1
+        fz -= A[12] * c0 + A[13] * c1 + A[14] * c2 + extra[2] * c2
         tx -= A[18] * c0 + A[19] * c1 + A[20] * c2
         ty -= A[24] * c0 + A[25] * c1 + A[26] * c2
         tz -= A[30] * c0 + A[31] * c1 + A[32] * c2
@@ -574,8 +601,8 @@ def apply_block(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc):
             tx -= (by * a[2] - bz * a[1]) + (wy * a[5] - wz * a[4])
             ty -= (bz * a[0] - bx * a[2]) + (wz * a[3] - wx * a[5])
             tz -= (bx * a[1] - by * a[0]) + (wx * a[4] - wy * a[3])
-        refactor = _augment_mass_matrix(block, A, r00, r01, r02, r10, r11, r12, r20, r21, r22,
-                                        M, qld, qld_diag_inv, userdata)
+        refactor = _augment_mass_matrix(block, A, extra, r00, r01, r02, r10, r11, r12, r20,
+                                        r21, r22, M, qld, qld_diag_inv, userdata)
     qfrc[da] += r00 * fx + r01 * fy + r02 * fz
     qfrc[da + 1] += r10 * fx + r11 * fy + r12 * fz
     qfrc[da + 2] += r20 * fx + r21 * fy + r22 * fz
@@ -586,7 +613,35 @@ def apply_block(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc):
 
 
 @njit(cache=False, inline="always")
-def _augment_mass_matrix(block, A, r00, r01, r02, r10, r11, r12, r20, r21, r22, M, qld,
+def _implicit_damping(out, dt, bx, by, bz, c):
+    """dt times the hydrodynamic damping, diagonal, in MuJoCo body axes, into ``out`` (6).
+
+    The linear part of the paper's viscous terms at the current speed V: per unit of each
+    body velocity, -dX/du = -2 (rho S / 2) X'0 |u|, -dY/dv = (rho S / 2) V Y'a,
+    -dZ/dw = (rho S / 2) V Z'b, -dK/dp = -(rho S / 2) V L^2 K'p, and so on for q (M'q) and
+    r (N'r), each kept only where it damps (>= 0). Added to the mass matrix, dt D turns
+    the integrators that solve with it (Euler, implicitfast, implicit) into linearly
+    implicit ones for these forces, M (v' - v) / dt = F(v) - D (v' - v), which stay stable
+    at time steps where explicit damping at high speed does not (docs/integrators.md).
+    A steady state, where v' = v, does not change.
+    """
+    u, v, w = bx, bz, -by  # paper body axes
+    speed = math.sqrt(u * u + v * v + w * w)
+    hs = 0.5 * c[RHO] * c[S] * dt
+    length2 = c[L] * c[L]
+    du = max(0.0, -2.0 * hs * c[X0] * abs(u))
+    dv = max(0.0, hs * speed * c[YA])
+    dw = max(0.0, hs * speed * c[ZB])
+    dp = max(0.0, -hs * speed * length2 * c[KP])
+    dq = max(0.0, -hs * speed * length2 * c[MQ])
+    dr = max(0.0, -hs * speed * length2 * c[NR])
+    # paper (u, v, w) = MuJoCo (x, z, -y); (p, q, r) = MuJoCo (wx, wz, -wy): diagonals map
+    out[0], out[1], out[2] = du, dw, dv
+    out[3], out[4], out[5] = dp, dr, dq
+
+
+@njit(cache=False, inline="always")
+def _augment_mass_matrix(block, A, extra, r00, r01, r02, r10, r11, r12, r20, r21, r22, M, qld,
                          qld_diag_inv, userdata):
     """Add T^T M_A T to the hull's block of ``M`` unless it is there already; returns True
     if the caller must refactor the whole matrix (``mj_factorM``).
@@ -626,9 +681,9 @@ def _augment_mass_matrix(block, A, r00, r01, r02, r10, r11, r12, r20, r21, r22, 
             for k in range(3):
                 t += R[3 * i + k] * A[6 * k + j]
                 a12 += R[3 * i + k] * A[6 * k + 3 + j]
-            T[3 * i + j] = t
+            T[3 * i + j] = t + R[3 * i + j] * extra[j]  # R (A11 + diag(extra[:3]))
             S[6 * (3 + j) + i] = a12  # (R A12)[i, j] = B[i, 3 + j] = B[3 + j, i]
-            S[6 * (3 + i) + 3 + j] = A[6 * (3 + i) + 3 + j]
+            S[6 * (3 + i) + 3 + j] = A[6 * (3 + i) + 3 + j] + (extra[3 + i] if i == j else 0.0)
     for i in range(3):
         for j in range(i + 1):  # (R A11 R^T)[i, j], lower triangle
             S[6 * i + j] = (T[3 * i] * R[3 * j] + T[3 * i + 1] * R[3 * j + 1]
@@ -755,6 +810,8 @@ def _compile_callback():
     o_nq, o_nv, o_nu, o_nm, o_nc, o_nuser, o_nnumeric, o_ndata = (off[("mjModel", name)]
                                                                   for name in MODEL_SIZES)
     h_min = H_HYDRO
+    o_timestep, o_integrator = off[("mjOption", "timestep")], off[("mjOption", "integrator")]
+    rk4 = _RK4
 
     @cfunc(types.void(types.voidptr, types.voidptr), nopython=True)
     def passive(m, d):
@@ -786,6 +843,11 @@ def _compile_callback():
                 block[H_STATUS] = code
             if code != 0:
                 return
+        flags = int(block[H_FLAGS])
+        damping_dt = 0.0
+        if (flags & IMPLICIT_DAMPING) != 0 and (flags & ADDED_MASS) != 0 \
+                and (flags & VISCOUS) != 0 and _read_i32(mi + o_integrator) != rk4:
+            damping_dt = _f64_pointer(mi + o_timestep)[0]
         di = _voidptr_to_int(d)
         userdata = _f64_pointer(_read_i64(di + o_user))
         userdata[int(block[H_UDATA]) + U_APPLIED] += 1.0  # per MjData: no atomics, no sharing
@@ -793,7 +855,7 @@ def _compile_callback():
                        _f64_pointer(_read_i64(di + o_qvel)), _f64_pointer(_read_i64(di + o_ctrl)),
                        _f64_pointer(_read_i64(di + o_m)), _f64_pointer(_read_i64(di + o_qld)),
                        _f64_pointer(_read_i64(di + o_dinv)), userdata,
-                       _f64_pointer(_read_i64(di + o_qfrc))):
+                       _f64_pointer(_read_i64(di + o_qfrc)), damping_dt):
             factor_m(m, d)
 
     return passive, off

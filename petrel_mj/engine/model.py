@@ -12,7 +12,10 @@ vehicle builds correctly from the same file, and the YAML stays the one source o
 """
 from __future__ import annotations
 
+import collections
+import copy
 import dataclasses
+import threading
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -255,12 +258,33 @@ def _hook_block(model: mujoco.MjModel, params: VehicleParams, flags: int) -> np.
     )
 
 
+#: compiled vehicles of this process, by their parameters and build options: compiling
+#: (two passes of MjSpec.compile) costs about 40 ms, a copy of the compiled model 0.1 ms
+_COMPILED: "collections.OrderedDict[tuple, mujoco.MjModel]" = collections.OrderedDict()
+_COMPILED_MAX = 32
+_compiled_lock = threading.Lock()
+
+
 def build_model(params: VehicleParams, **kwargs) -> mujoco.MjModel:
-    """Compile the vehicle; the hook block is checked to be the model's first numeric."""
+    """Compile the vehicle; the hook block is checked to be the model's first numeric.
+
+    Each call returns a model of its own (a copy): the compiled original of the same
+    parameters and options is kept (up to 32 of them) and copied, not compiled again.
+    """
+    key = (repr(params), tuple(sorted((k, repr(v)) for k, v in kwargs.items())))
+    with _compiled_lock:
+        cached = _COMPILED.get(key)
+        if cached is not None:
+            _COMPILED.move_to_end(key)
+            return copy.deepcopy(cached)
     model = _compile(build_spec(params, **kwargs), params)
     if model.nnumeric < 1 or model.numeric(0).name != hook.BLOCK_NAME:
         raise RuntimeError(f"'{hook.BLOCK_NAME}' must be the model's first numeric field")
     hook.check_block(model)  # the block fits the model it was packed for
+    with _compiled_lock:
+        _COMPILED[key] = copy.deepcopy(model)
+        while len(_COMPILED) > _COMPILED_MAX:
+            _COMPILED.popitem(last=False)
     return model
 
 

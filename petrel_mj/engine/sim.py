@@ -305,9 +305,46 @@ class Simulation:
         :meth:`stream` gives the same rows one at a time, without holding them all.
         """
         nper, nsamples = self._schedule(duration, sample)
+        rows = self._run_fast(nper, nsamples, sample, progress)
+        if rows is not None:
+            return rows
+        # something went wrong in the fast pass (a warning, a reset, the hook not applied):
+        # the careful pass from the same start, sample by sample, raises naming the step
         rows = np.empty((nsamples + 1, len(STATE_COLUMNS)))
-        for k, row in enumerate(self._rows(nper, nsamples, sample, progress)):
+        for k, row in enumerate(self._rows(nper, nsamples, sample, None)):
             rows[k] = row
+        return rows
+
+    def _run_fast(self, nper: int, nsamples: int, sample: float, progress) -> np.ndarray | None:
+        """The rows of :meth:`run`, stepping with no per-sample checks: the hull's state is
+        copied at each sample and converted to the paper's frames once, at the end (the same
+        arithmetic per row as :meth:`paper_state`). The checks of :meth:`step` run over the
+        whole pass; if one fails, the data is put back at the start and None is returned."""
+        self._block.before_step("Simulation.run")
+        m, d = self.model, self.data
+        kind = mujoco.mjtState.mjSTATE_INTEGRATION
+        start = np.empty_like(self._state)
+        mujoco.mj_getState(m, d, start, kind)
+        applied, before, t_start = self._block.applied(d), warning_counts(d), d.time
+        qa, da = self.index.hull_qpos, self.index.hull_dof
+        qpos, qvel, times = (np.empty((nsamples + 1, 7)), np.empty((nsamples + 1, 6)),
+                             np.empty(nsamples + 1))
+        qpos[0], qvel[0], times[0] = d.qpos[qa:qa + 7], d.qvel[da:da + 6], d.time
+        with mujoco_messages():
+            for k in range(1, nsamples + 1):
+                mujoco.mj_step(m, d, nstep=nper)
+                qpos[k], qvel[k], times[k] = d.qpos[qa:qa + 7], d.qvel[da:da + 6], d.time
+                if progress is not None:
+                    progress(sample)
+        steps = nper * nsamples
+        if (self._block.applied(d) - applied < steps or (warning_counts(d) > before).any()
+                or d.time < t_start + (steps - 0.5) * m.opt.timestep
+                or not (np.isfinite(qpos).all() and np.isfinite(qvel).all())):
+            mujoco.mj_setState(m, d, start, kind)
+            return None
+        pos, ang, nu = frames.mujoco_free_to_paper(qpos, qvel)
+        rows = np.column_stack([times, pos, ang, nu])
+        rows[:, 6] = np.unwrap(rows[:, 6])  # the heading, continuous (as _rows unwraps it)
         return rows
 
     def stream(self, duration: float, sample: float = 1.0, progress=None) -> Iterator[np.ndarray]:

@@ -16,6 +16,7 @@ import json
 import math
 from pathlib import Path
 
+import petrel_mj
 from petrel_mj.atomic import atomic_path
 from petrel_mj.studies.spec import Study, StudyError
 from petrel_mj.studies.store import Store, write_csv_atomic
@@ -45,15 +46,13 @@ def export_csv(study: Study, store: Store, path: Path | None = None) -> Path:
 
 
 def study_metadata(study: Study) -> dict:
-    from petrel_mj import __version__
-
     return {"name": study.name, "description": study.description, "source": study.source,
             "content_hash": study.hash, "seed": study.seed,
             "variables": [v.as_json() for v in study.variables],
             "metrics": [{"column": m.column, "scenario": m.scenario, "metric": m.metric,
                          "unit": m.unit} for m in study.metrics],
             "objectives": [list(o) for o in study.objectives],
-            "petrel_mj_version": __version__}
+            "petrel_mj_version": petrel_mj.__version__}
 
 
 def export_parquet(study: Study, store: Store, path: Path | None = None) -> Path:
