@@ -33,6 +33,11 @@ What the hook does, at MuJoCo's passive stage (MuJoCo body frame x fwd, y port, 
    still equal to the mark and adds nothing twice; a freshly built M cannot equal it, as
    the mark exceeds the rigid-body M by the added mass. Beside the mark, ``userdata``
    counts the hook's applications to that MjData (:func:`applied_count`).
+4. with the integrators that solve with M (Euler, implicitfast, implicit; not RK4) and the
+   flag :data:`IMPLICIT_DAMPING`, dt times the diagonal hydrodynamic damping at the current
+   speed joins M_A in the hull's block (:func:`_implicit_damping`): the damping is then
+   linearly implicit, and large time steps stay stable at full thrust
+   (``docs/added_mass.md#implicit-damping``).
 
 Gravity is MuJoCo's own, on every body, so moving the internal masses moves the
 centre of gravity by itself.
