@@ -181,3 +181,23 @@ def test_parquet_export_round_trips_the_csv_with_the_study_in_its_metadata(tmp_p
     assert main([str(study), "--report-only", "--no-report", "--output", str(out),
                  "--export", "parquet"]) == 0
     assert parquet.is_file()
+
+
+@pytest.mark.parametrize("first", ["import petrel_mj", "import petrel_mj.tasks",
+                                   "import mediapy; import petrel_mj"])
+def test_mediapy_writes_a_video_after_importing_petrel_mj(first, tmp_path):
+    """Before: mediapy.write_video failed with "Program 'ffmpeg' is not found" unless the
+    undocumented petrel_mj.video.configure_ffmpeg() was called."""
+    import os
+    import shutil
+
+    path = os.pathsep.join(p for p in os.environ.get("PATH", "").split(os.pathsep)
+                           if not (p and shutil.which("ffmpeg", path=p)))  # no ffmpeg on PATH
+    out = tmp_path / "clip.mp4"
+    code = (f"{first}\nimport mediapy, numpy as np\n"
+            f"mediapy.write_video({str(out)!r}, np.zeros((4, 32, 32, 3), np.uint8), fps=4)\n"
+            "print(mediapy.read_video(" + repr(str(out)) + ").shape)")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300, env={**os.environ, "PATH": path})
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "(4, 32, 32, 3)" and out.stat().st_size > 0
