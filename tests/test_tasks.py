@@ -385,7 +385,7 @@ def test_profile_turns_at_bottom_and_surface():
           f"first bottom at t = {first_bottom:.0f} s")
 
 
-def test_turning_circle_one_fin_is_wider(capsys):
+def test_turning_circle_one_fin_is_wider():
     diameters = {}
     for one_fin in (False, True):
         env = _load("turning_circle", one_fin=one_fin)
@@ -396,9 +396,9 @@ def test_turning_circle_one_fin_is_wider(capsys):
         fitted = _circle_diameter(track[track[:, 0] > track[-1, 0] - 150.0, 1:])
         assert estimate == pytest.approx(fitted, rel=0.1)
         diameters[one_fin] = estimate
-    with capsys.disabled():
-        print(f"\nturning_circle (rudder 30 deg, 500 rev/min): {diameters[False]:.1f} m both fins, "
-              f"{diameters[True]:.1f} m one fin; pool: {POOL_DIAMETER_M:.0f} m (one fin wet)")
+    # (shown with -s or on failure; before, printed past pytest's capture into its output)
+    print(f"\nturning_circle (rudder 30 deg, 500 rev/min): {diameters[False]:.1f} m both fins, "
+          f"{diameters[True]:.1f} m one fin; pool: {POOL_DIAMETER_M:.0f} m (one fin wet)")
     assert diameters[True] > diameters[False]
 
 
