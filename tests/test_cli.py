@@ -107,7 +107,7 @@ def test_simulate_reference_engine_matches_mujoco(tmp_path, monkeypatch):
 
     monkeypatch.setattr(experiments, "simulate", spy)
     ours, ref = tmp_path / "mujoco.csv", tmp_path / "reference.csv"
-    assert _simulate(ours, duration="10") == 0
+    assert _simulate(ours, "--dt", "0.02", duration="10") == 0  # a transient from rest
     assert _simulate(ref, "--engine", "reference", duration="10") == 0
     assert engines == ["mujoco", "reference"]
     header, a = _read_csv(ours)

@@ -53,7 +53,7 @@ def _no_simulation(monkeypatch):
 
 @pytest.mark.timeout(60)
 @pytest.mark.parametrize("extra, culprits", [
-    (["--duration", "1e9"], ["--duration 1e+09", "5e+10 steps", "1e+08"]),  # 96.9 GiB before
+    (["--duration", "1e9", "--dt", "0.02"], ["--duration 1e+09", "5e+10 steps", "1e+08"]),  # 96.9 GiB before
     (["--duration", "1e300"], ["--duration 1e+300", "steps"]),  # "Maximum allowed dimension"
     (["--duration", "2", "--dt", "1e-12", "--sample", "1e-12"], ["--dt 1e-12", "2e+12 steps"]),
 ])
@@ -78,7 +78,7 @@ def test_reference_engine_sample_limit(tmp_path, capsys, monkeypatch):
 
 @pytest.mark.parametrize("extra, culprits", [
     (["--duration", "0.1"], ["--duration 0.1", "--sample of 1"]),
-    (["--duration", "2", "--sample", "1e-9"], ["--sample 1e-09", "--dt 0.02"]),
+    (["--duration", "2", "--sample", "1e-9", "--dt", "0.02"], ["--sample 1e-09", "--dt 0.02"]),
 ])
 def test_run_shorter_than_one_sample_is_refused(tmp_path, capsys, monkeypatch, extra, culprits):
     _no_simulation(monkeypatch)
@@ -115,9 +115,9 @@ def test_simulate_streams_its_rows(tmp_path, monkeypatch):
     out = tmp_path / "stream.csv"
     # 1251 rows: more than one batch of the writer
     assert cli.main(["simulate", "--controls", HELIX, "--duration", "25", "--sample", "0.02",
-                     "--output", str(out)]) == 0
+                     "--dt", "0.02", "--output", str(out)]) == 0
     assert [c.get("stream") for c in calls] == [True]
-    sim = Simulation()
+    sim = Simulation(timestep=0.02)
     sim.reset(cli.parse_controls(HELIX))
     rows = sim.run(25, 0.02)
     with tempfile.TemporaryFile("w+") as expected:

@@ -147,11 +147,12 @@ def test_native_hook_counts_what_it_applied_and_leaves_a_good_model_as_compiled(
     mujoco.mj_step(m, d)
     assert hook.applied_count(m, d) == 2
     sim.run(10.0)
-    assert hook.applied_count(m, d) == 2 + 500
+    steps = int(round(10.0 / m.opt.timestep))
+    assert hook.applied_count(m, d) == 2 + steps
     assert model_bytes(m) == compiled
     other = mujoco.MjData(m)  # another MjData of the same model keeps its own count
     mujoco.mj_step(m, other)
-    assert hook.applied_count(m, other) == 1 and hook.applied_count(m, d) == 502
+    assert hook.applied_count(m, other) == 1 and hook.applied_count(m, d) == 2 + steps
     rk4 = Simulation(integrator="rk4")
     applied = hook.applied_count(rk4.model, rk4.data)
     rk4.step(10)
@@ -391,7 +392,7 @@ def test_python_divergence_message_carries_mujocos_text(tmp_path):
     code = textwrap.dedent("""\
         import sys
         import petrel_mj
-        sim = petrel_mj.Simulation()
+        sim = petrel_mj.Simulation(timestep=0.02)
         sim.reset({"dB": 7.0})
         sim.step(3)
         sim.data.qvel[:] = 1e30

@@ -16,7 +16,7 @@ KIND = mujoco.mjtState.mjSTATE_INTEGRATION
 
 def _states(n=40, integrator="implicitfast", **flags):
     """n states along a turning, rolling glide (every attitude term of R nonzero)."""
-    sim = Simulation(integrator=integrator, flags=hydro_flags(**flags))
+    sim = Simulation(integrator=integrator, timestep=0.02, flags=hydro_flags(**flags))
     sim.reset(HELIX, angles=(0.3, -0.4, 0.2))
     out = []
     for _ in range(n):

@@ -105,9 +105,11 @@ def test_helix_turns_agree(cached_simulate):
 def test_transient_tests_the_added_mass(cached_simulate):
     """Steady states do not depend on M_A; the first minute of the rudder helix does."""
     controls = CASES["helix-rudder"][0]
-    mj = cached_simulate(controls, 60.0, "mujoco", sample=0.5)
+    sim = Simulation(timestep=0.02)  # a transient: the step of the accuracy it is held to
+    sim.reset(controls)
+    mj = sim.run(60.0, 0.5)
     ref = cached_simulate(controls, 60.0, "reference", sample=0.5)
-    sim = Simulation(flags=hydro_flags(added_mass=False))
+    sim = Simulation(timestep=0.02, flags=hydro_flags(added_mass=False))
     sim.reset(controls)
     rigid = sim.run(60.0, 0.5)
     distance = path_length(ref)

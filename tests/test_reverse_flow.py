@@ -253,7 +253,7 @@ def test_reference_agrees_with_mujoco_astern():
     """
     mj = {}
     for integrator in ("implicitfast", "rk4"):
-        sim = Simulation(integrator=integrator)
+        sim = Simulation(integrator=integrator, timestep=0.02)
         sim.reset(ASTERN)
         mj[integrator] = sim.run(400.0)
     start = time.perf_counter()

@@ -64,8 +64,8 @@ def one_error_line(capsys) -> str:
 SIM = "  dive: {eq12: {pitch_deg: -30.0, dB: -4.905}}"
 IMPOSSIBLE = [
     # (scenario line replacing SIM, metric line replacing travel, extra text, expected line, words)
-    ("  dive: {simulate: {controls: {n: 10}, duration: 50, sample: 0.03}}", "pitch_overshoot", "", 9,
-     ["sample 0.03 s must be a whole number of time steps", "0.02"]),
+    ("  dive: {simulate: {controls: {n: 10}, duration: 50, sample: 0.03, timestep: 0.02}}",
+     "pitch_overshoot", "", 9, ["sample 0.03 s must be a whole number of time steps", "0.02"]),
     ("  dive: {simulate: {controls: {n: 10}, duration: 50, sample: 0.25, timestep: 0.1}}",
      "pitch_overshoot", "", 9, ["sample 0.25 s must be a whole number of time steps", "0.1"]),
     ("  dive: {simulate: {controls: {n: 10}, duration: 5, sample: 10}}", "pitch_overshoot", "", 9,
