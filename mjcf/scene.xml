@@ -12,7 +12,11 @@
     <rgba haze="0.05 0.25 0.35 1" fog="0.04 0.22 0.32 1"/>
     <map fogstart="8" fogend="60" znear="0.05" zfar="400"/>
     <global offwidth="1280" offheight="720" azimuth="150" elevation="-15"/>
-    <quality shadowsize="1024"/>
+    <!-- no shadow map: MuJoCo's shadow pass drew every opaque geom twice, and its shadows
+         only fell inside a box of the statistic extent (4 m) around the world origin.
+         petrel-mj's video renderer keeps the look that pass gave the seabed
+         (petrel_mj/outputs/render.py) -->
+    <quality shadowsize="0"/>
   </visual>
 
   <asset>

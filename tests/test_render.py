@@ -166,13 +166,14 @@ def test_decorations_are_drawn():
     with Renderer(sim.model, W, H) as full, Renderer(sim.model, W, H, snow=0) as no_snow, \
             Renderer(sim.model, W, H, trail=0) as no_trail:
         a, b = full.render(sim.data), no_snow.render(sim.data)
-        assert full.scene.ngeom > no_snow.scene.ngeom + 100  # snow particles in the scene
+        assert full.drawn["snow"] > 30 and no_snow.drawn["snow"] == 0  # particles in view
         assert (np.abs(a.astype(int) - b).max(axis=-1) > 16).sum() >= 10, "no snow visible"
         for _ in range(20):  # 80 s of helix, one frame every 4 s builds the trail
             sim.step(200)
             a = full.render(sim.data)
         c = no_trail.render(sim.data)
         assert len(full._trail) > 10
+        assert full.drawn["trail"] > 5 and no_trail.drawn["trail"] == 0
         assert (np.abs(a.astype(int) - c).max(axis=-1) > 16).sum() >= 10, "no trail visible"
 
 

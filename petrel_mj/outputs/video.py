@@ -3,17 +3,25 @@
 The ffmpeg binary comes from the ``imageio-ffmpeg`` wheel (0.6.x bundles ffmpeg 7.0.2,
 which mediapy 1.2.7 can both write and read; ffmpeg 9 of imageio-ffmpeg 0.8 rejects
 mediapy's ``-vsync`` when reading), so no system install is needed.
+
+Frames are encoded while the next ones render: mediapy's VideoWriter pipes them to an
+ffmpeg process, fed from a thread (:class:`_FrameFeed`), so neither the pipe writes nor
+encoding hold up rendering; x264 runs with the ``veryfast`` preset (:data:`X264_PRESET`).
 """
 from __future__ import annotations
 
 import contextlib
 import errno
 import math
+import queue
+import threading
 from pathlib import Path
 from typing import Callable, Iterator
 
 import imageio_ffmpeg
 import mediapy
+import mujoco
+import numpy as np
 
 from petrel_mj import tasks
 from petrel_mj.analysis.experiments import EXPERIMENTS
@@ -33,6 +41,15 @@ MAX_SIZE = 4096
 #: at most this many frames (about 55 min at 30 fps) in one video; MuJoCo steps: MAX_STEPS
 MAX_FRAMES = 100_000
 _TEMP_SUFFIX = ".tmp.mp4"  # ffmpeg picks the format by extension
+#: x264's speed preset. At mediapy's quantizer (qp 20 up to 640x480, 28 above) "veryfast"
+#: takes about half the encoder CPU time of ffmpeg's default "medium" for the same quality
+#: (640x480 helix frames: PSNR 39.05 against 39.16 dB, file 3 % larger); on two cores that
+#: time is taken from rendering.
+X264_PRESET = "veryfast"
+#: frames rendered but not yet handed to ffmpeg, at most (640x480: 0.9 MB each)
+FEED_DEPTH = 8
+#: what a task video's frame copies of the physics state (mj_getState / mj_setState)
+_FRAME_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 
 def configure_ffmpeg() -> str:
@@ -47,8 +64,12 @@ def frame_source(name: str, seconds: float | None, frame_interval: float, seed: 
     """(model, data, total seconds, iterator of frame times) for an experiment or a task.
 
     Experiments (``petrel_mj.analysis.experiments.EXPERIMENTS``) advance the MuJoCo model by
-    whole steps between frames; tasks run their baseline controller and give one frame
-    every k control steps, so their frame interval is a multiple of the control step.
+    whole steps between frames. Tasks run their baseline controller, and their frames come
+    from the physics steps inside each control step (a task with a 0.2 s or 1 s control
+    step is not a 5 or 1 frame/s video): ``Physics.step`` is split at the frame times, the
+    state at each is copied, and the frame shows that copy (its own MjData, with the
+    kinematics and cameras of that state); the stepping, and so the episode, is the same as
+    without a video. Either way the frame interval is a whole number of physics steps.
     Returns also the frame interval actually used (s of simulated time).
     """
     if name in EXPERIMENTS:
@@ -70,26 +91,58 @@ def frame_source(name: str, seconds: float | None, frame_interval: float, seed: 
                           f"{', '.join(EXPERIMENTS)}; tasks: {', '.join(tasks.ALL)})")
     env = tasks.load(name, task_kwargs={"random": seed, "vehicle": params})
     controller = baseline_for(env)
-    dt = env.control_timestep()
+    physics = env.physics
+    model, dt = physics.model.ptr, float(physics.timestep())
     total = env.task.time_limit if seconds is None else min(seconds, env.task.time_limit)
-    k = max(1, int(round(frame_interval / dt)))
+    nper = max(1, int(round(frame_interval / dt)))
+    view = mujoco.MjData(model)  # what the frames show: the state at each frame time
+    size = mujoco.mj_stateSize(model, _FRAME_STATE)
+    step = physics.step
+    due = []          # states at frame times inside the control step just taken
+    since = [0]       # physics steps since the last frame
+
+    def stepping(nstep=1):
+        """``Physics.step(nstep)`` in pieces that end at frame times, keeping those states."""
+        left = int(nstep)
+        while left > 0:
+            piece = min(left, nper - since[0])
+            step(piece)
+            left -= piece
+            since[0] = (since[0] + piece) % nper
+            if since[0] == 0:
+                state = np.empty(size)
+                mujoco.mj_getState(model, physics.data.ptr, state, _FRAME_STATE)
+                due.append(state)
+
+    def show(state):
+        mujoco.mj_setState(model, view, state, _FRAME_STATE)
+        mujoco.mj_kinematics(model, view)
+        mujoco.mj_comPos(model, view)  # subtree centres of mass: the trackcom cameras
+        mujoco.mj_camlight(model, view)
 
     def frames() -> Iterator[float]:
         timestep = env.reset()
         controller.reset()
-        yield env.physics.data.time
-        steps = 0
-        nsteps = int(math.floor(total / dt + 1e-9))
-        while not timestep.last() and steps + k <= nsteps:
-            for _ in range(k):
+        since[0] = 0
+        due.clear()
+        state = np.empty(size)
+        mujoco.mj_getState(model, physics.data.ptr, state, _FRAME_STATE)
+        show(state)
+        yield view.time
+        shown, nframes = 1, int(math.floor(total / (nper * dt) + 1e-9)) + 1
+        physics.step = stepping
+        try:
+            while shown < nframes and not timestep.last():
                 timestep = env.step(controller(timestep))
-                steps += 1
-                if timestep.last():
-                    break
-            yield env.physics.data.time
+                for state in due[:nframes - shown]:
+                    show(state)
+                    shown += 1
+                    yield view.time
+                due.clear()
+        finally:
+            del physics.step  # Physics.step itself again
 
-    physics = env.physics
-    return physics.model.ptr, physics.data.ptr, total, k * dt, frames()
+    return model, view, total, nper * dt, frames()
 
 
 def check_output(path) -> Path:
@@ -170,15 +223,70 @@ def record(name: str, output, *, camera: str = "chase", seconds: float | None = 
                           f"shorten --seconds")
     expected = int(math.floor(frames_f + 1e-9)) + 1
     count = 0
+    quantizer = 20 if width * height <= 640 * 480 else 28  # mediapy's own default
     with Renderer(model, width, height) as renderer:
         renderer.camera_id(camera)  # unknown camera: fail before rendering anything
         with _atomic_video_path(Path(output)) as tmp:
-            with mediapy.VideoWriter(tmp, shape=(height, width), fps=video_fps,
-                                     codec="h264") as writer:
-                for _t in frames:
-                    writer.add_image(renderer.render(data, camera))
-                    count += 1
-                    if progress is not None:
-                        progress(count, expected)
+            with mediapy.VideoWriter(tmp, shape=(height, width), fps=video_fps, codec="h264",
+                                     qp=quantizer,
+                                     ffmpeg_args=["-preset", X264_PRESET]) as writer:
+                feed = _FrameFeed(writer)
+                try:
+                    for _t in frames:
+                        feed.add(renderer.render(data, camera))
+                        count += 1
+                        if progress is not None:
+                            progress(count, expected)
+                except BaseException:
+                    feed.abandon()
+                    raise
+                feed.finish()
     return {"path": str(output), "frames": count, "fps": video_fps, "speedup": speedup,
             "width": width, "height": height, "camera": camera, "simulated_s": total}
+
+
+class _FrameFeed:
+    """Hands frames to a mediapy VideoWriter from a thread, at most FEED_DEPTH waiting.
+
+    ``add_image`` writes a frame into ffmpeg's pipe, which blocks while ffmpeg encodes;
+    here that wait (the GIL released) overlaps the rendering of the next frames. An error of
+    the writer is raised by the next :meth:`add` or by :meth:`finish`.
+    """
+
+    def __init__(self, writer, depth: int = FEED_DEPTH):
+        self._writer = writer
+        self._queue: queue.Queue = queue.Queue(maxsize=depth)
+        self._error: BaseException | None = None
+        self._skip = False
+        self._thread = threading.Thread(target=self._run, name="petrel-mj video feed",
+                                        daemon=True)
+        self._thread.start()
+
+    def _run(self):
+        while True:
+            frame = self._queue.get()
+            if frame is None:
+                return
+            if self._error is None and not self._skip:
+                try:
+                    self._writer.add_image(frame)
+                except BaseException as exc:  # noqa: BLE001 - raised in the caller's thread
+                    self._error = exc
+
+    def add(self, frame):
+        if self._error is not None:
+            raise self._error
+        self._queue.put(frame)
+
+    def finish(self):
+        """Wait until every frame is written; raise the writer's error, if any."""
+        self._queue.put(None)
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+
+    def abandon(self):
+        """Stop (frames still waiting are dropped): the video is not going to be kept."""
+        self._skip = True
+        self._queue.put(None)
+        self._thread.join()

@@ -1,0 +1,151 @@
+"""Video pipeline: task videos get frames between control steps (the physics steps inside
+each one), the episode stays exactly as without a video, frames are fed to ffmpeg from a
+thread whose errors reach the caller, and ``scripts/bench_video.py`` runs."""
+from __future__ import annotations
+
+import importlib.util
+import math
+import threading
+import time
+from pathlib import Path
+
+import petrel_mj  # noqa: F401 - sets MUJOCO_GL=egl before mujoco is imported
+import numpy as np
+import pytest
+
+from petrel_mj import tasks
+from petrel_mj.outputs import video
+from petrel_mj.tasks.controllers import baseline_for
+
+BENCH_VIDEO = Path(__file__).resolve().parent.parent / "scripts" / "bench_video.py"
+
+
+def _episode_state(name, control_steps):
+    env = tasks.load(name, task_kwargs={"random": 0})
+    controller = baseline_for(env)
+    timestep = env.reset()
+    controller.reset()
+    for _ in range(control_steps):
+        timestep = env.step(controller(timestep))
+    return env.control_timestep(), float(env.physics.data.time), np.array(env.physics.data.qpos)
+
+
+def test_task_frames_come_between_control_steps():
+    """pitch_step's control step is 0.2 s; at 30 frames/s of simulated time the frames are
+    two physics steps (0.04 s) apart, and the run is the same episode as without video."""
+    control_dt, t_end, qpos_end = _episode_state("pitch_step", 10)
+    assert control_dt == pytest.approx(0.2)
+    model, data, total, interval, frames = video.frame_source("pitch_step", 2.0, 1.0 / 30.0)
+    assert interval == pytest.approx(0.04) and total == 2.0
+    times = []
+    for t in frames:
+        times.append(t)
+        assert data.time == t
+    assert len(times) == math.floor(total / interval + 1e-9) + 1 == 51
+    np.testing.assert_allclose(np.diff(times), 0.04, atol=1e-9)
+    assert times[-1] == pytest.approx(t_end)
+    np.testing.assert_array_equal(np.array(data.qpos), qpos_end)  # bit for bit
+
+
+def test_task_frame_shows_its_own_state():
+    """The frame data between control steps holds the kinematics of that state (the hull
+    moves from frame to frame; cameras follow)."""
+    model, data, _total, _interval, frames = video.frame_source("pitch_step", 1.0, 1.0 / 30.0)
+    hull = model.body("hull").id
+    positions, cameras = [], []
+    for _t in frames:
+        positions.append(np.array(data.xpos[hull]))
+        cameras.append(np.array(data.cam_xpos[0]))
+    steps = np.linalg.norm(np.diff(positions, axis=0), axis=1)
+    assert (steps > 0).all() and len(steps) == 25
+    np.testing.assert_allclose(np.diff(cameras, axis=0), np.diff(positions, axis=0), atol=1e-3)
+
+
+def test_task_video_is_not_a_control_step_slideshow(tmp_path):
+    import mediapy
+
+    info = video.record("pitch_step", tmp_path / "p.mp4", seconds=4, speedup=1, width=160,
+                        height=120)
+    assert info["fps"] == pytest.approx(25.0)  # 0.04 s of simulation a frame, not 0.2 s
+    video.configure_ffmpeg()
+    frames = mediapy.read_video(str(tmp_path / "p.mp4"))
+    assert len(frames) == info["frames"] == 101
+    assert frames.metadata.fps == pytest.approx(25.0, rel=0.01)
+
+
+class _Writer:
+    def __init__(self, fail_at=None, delay=0.0):
+        self.frames, self.fail_at, self.delay = [], fail_at, delay
+
+    def add_image(self, frame):
+        time.sleep(self.delay)
+        if self.fail_at is not None and len(self.frames) >= self.fail_at:
+            raise RuntimeError("ffmpeg went away")
+        self.frames.append(frame)
+
+
+def test_frame_feed_writes_every_frame_in_order():
+    writer = _Writer(delay=0.001)
+    feed = video._FrameFeed(writer, depth=2)
+    for i in range(20):
+        feed.add(i)
+    feed.finish()
+    assert writer.frames == list(range(20))
+    assert not feed._thread.is_alive()
+
+
+def test_frame_feed_raises_the_writer_error():
+    writer = _Writer(fail_at=3)
+    feed = video._FrameFeed(writer, depth=2)
+    with pytest.raises(RuntimeError, match="ffmpeg went away"):
+        for i in range(100):
+            feed.add(i)
+            time.sleep(0.002)
+        feed.finish()
+    feed.abandon()
+    assert not feed._thread.is_alive()
+    assert writer.frames == [0, 1, 2]
+
+
+def test_frame_feed_abandon_drops_waiting_frames():
+    writer = _Writer(delay=0.05)
+    feed = video._FrameFeed(writer, depth=4)
+    for i in range(4):
+        feed.add(i)
+    feed.abandon()
+    assert not feed._thread.is_alive() and len(writer.frames) < 4
+
+
+def test_render_overlaps_encoding(tmp_path, monkeypatch):
+    """While ffmpeg takes a frame, the next one renders: add_image runs in another thread."""
+    import mediapy
+
+    threads = set()
+    real = mediapy.VideoWriter.add_image
+
+    def spy(self, image):
+        threads.add(threading.current_thread().name)
+        return real(self, image)
+
+    monkeypatch.setattr(mediapy.VideoWriter, "add_image", spy)
+    video.record("helix-rudder", tmp_path / "h.mp4", seconds=4, speedup=10, width=160,
+                 height=120)
+    assert threads == {"petrel-mj video feed"}
+
+
+def _bench_video():
+    spec = importlib.util.spec_from_file_location("bench_video", BENCH_VIDEO)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_bench_video_functions_run():
+    bench = _bench_video()
+    for decorated in (True, False):
+        fps = bench.render_fps(decorated, width=64, height=48, frames=3)
+        assert math.isfinite(fps) and fps > 0
+    both = bench.render_fps_interleaved(64, 48, frames=2, repeats=1)
+    assert set(both) == {"decorated", "plain", "ratio"} and both["ratio"] > 0
+    fps = bench.video_fps_end_to_end(seconds=10, speedup=10, width=64, height=48)
+    assert math.isfinite(fps) and fps > 0
