@@ -428,7 +428,7 @@ def cmd_run(args) -> int:
 
 
 def cmd_video(args) -> int:
-    from petrel_mj.outputs.render import backend_message
+    from petrel_mj.engine.render import backend_message
     from petrel_mj.outputs.video import record
 
     _output_file(args.output, suffix=".tmp.mp4")

@@ -4,7 +4,7 @@
 Importable (``scripts/bench.py`` calls these):
 
 - :func:`render_fps` (``decorated``, width, height, frames): frames per second of rendering
-  the rudder helix from the chase camera, either with ``petrel_mj.outputs.render.Renderer``
+  the rudder helix from the chase camera, either with ``petrel_mj.engine.render.Renderer``
   (fog, marine snow, trail, tinted water) or, ``decorated=False``, with ``mujoco.Renderer``
   (MuJoCo's default scene of the same model: no decorations). Both render the same model,
   the same camera and the same sequence of states: the helix from its start, one frame
@@ -56,7 +56,7 @@ class _Plain:
 
 class _Decorated:
     def __init__(self, model, width, height):
-        from petrel_mj.outputs.render import Renderer
+        from petrel_mj.engine.render import Renderer
 
         self._renderer = Renderer(model, width, height)
 
@@ -146,7 +146,7 @@ def main():
     parser.add_argument("--no-video", dest="video", action="store_false",
                         help="skip the end-to-end video (about half a minute)")
     args = parser.parse_args()
-    from petrel_mj.outputs.render import backend_message
+    from petrel_mj.engine.render import backend_message
 
     print(f"offscreen rendering, {EXPERIMENT}, camera {CAMERA}, one frame every "
           f"{FRAME_INTERVAL:.3g} s; decorated and MuJoCo's default scene interleaved, medians "

@@ -15,6 +15,7 @@ from dm_control.rl import control
 from petrel_mj.hydro.forces import flow_angles
 from petrel_mj import frames
 from petrel_mj.engine import hook
+from petrel_mj.engine.render import Renderer
 from petrel_mj.errors import SimulationDiverged
 from petrel_mj.engine.sim import mujoco_messages, place_vehicle, said, step_count
 from petrel_mj.engine.model import FIN_JOINTS, ModelIndex, build_model
@@ -45,11 +46,34 @@ class Physics(mujoco.Physics):
         self._ctrl_ids = np.array([self.index.actuator[n] for n in CONTROL_NAMES])
         self._fin_qpos = np.array([self.index.joint_qpos[j] for j in FIN_JOINTS])
 
+    # -- rendering -------------------------------------------------------------------
+    def render(self, height=240, width=320, camera_id=-1, overlays=(), depth=False,
+               segmentation=False, scene_option=None, render_flag_overrides=None,
+               scene_callback=None):
+        """The underwater scene of ``petrel-mj video`` (fog, marine snow, the trail), from
+        the chase camera for ``camera_id=-1``. dm-control's own rendering is used for what
+        only it does: depth, segmentation, overlays, scene options and callbacks."""
+        if (overlays or depth or segmentation or scene_option is not None
+                or render_flag_overrides is not None or scene_callback is not None):
+            return super().render(height=height, width=width, camera_id=camera_id,
+                                  overlays=overlays, depth=depth, segmentation=segmentation,
+                                  scene_option=scene_option,
+                                  render_flag_overrides=render_flag_overrides,
+                                  scene_callback=scene_callback)
+        renderer = getattr(self, "_petrel_renderer", None)
+        if renderer is None or (renderer.width, renderer.height) != (width, height):
+            if renderer is not None:
+                renderer.close()
+            renderer = self._petrel_renderer = Renderer(self.model.ptr, width, height)
+        return renderer.render(self.data.ptr, "chase" if camera_id in (-1, None) else camera_id)
+
     # -- stepping --------------------------------------------------------------------
     def reset(self, keyframe_id=None):
         """Reset the data; this also ends a diverged episode (see :meth:`step`)."""
         self._diverged = None
         super().reset(keyframe_id)
+        if getattr(self, "_petrel_renderer", None) is not None:
+            self._petrel_renderer.reset_trail()
 
     def step(self, nstep: int = 1) -> None:
         """Step; a MuJoCo warning or a non-finite state raises :class:`DivergedError`.

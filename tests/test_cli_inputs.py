@@ -17,7 +17,8 @@ import pytest
 from petrel_mj import cli, tasks
 from petrel_mj.analysis import experiments
 from petrel_mj.engine.sim import Simulation
-from petrel_mj.outputs import render, video
+from petrel_mj.engine import render
+from petrel_mj.outputs import video
 from petrel_mj.tasks.controllers import baseline_for, run_episode
 
 HELIX = "dB=7,dlp=0.1,delta_v=0.7"

@@ -201,3 +201,33 @@ def test_mediapy_writes_a_video_after_importing_petrel_mj(first, tmp_path):
                           timeout=300, env={**os.environ, "PATH": path})
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "(4, 32, 32, 3)" and out.stat().st_size > 0
+
+
+def test_simulation_physics_and_gym_render_the_underwater_scene():
+    """Simulation.render(), the task Physics.render() and Gymnasium's rgb_array give the
+    decorated scene of the videos (not dm-control's plain one)."""
+    import gymnasium
+
+    from petrel_mj import Simulation
+    from petrel_mj.engine.render import Renderer
+
+    def decorated(model, data, camera="chase"):
+        with Renderer(model, 320, 240) as renderer:
+            return renderer.render(data, camera)
+
+    sim = Simulation()
+    sim.reset({"dB": 7, "dlp": 0.1})
+    sim.run(5.0)
+    assert np.array_equal(sim.render(320, 240), decorated(sim.model, sim.data))
+    env = tasks.load("helix_rudder", task_kwargs={"random": 0})
+    env.reset()
+    physics = env.physics
+    frame = physics.render(240, 320)
+    assert np.array_equal(frame, decorated(physics.model.ptr, physics.data.ptr))
+    plain = super(type(physics), physics).render(height=240, width=320, camera_id="chase")
+    assert not np.array_equal(frame, plain)  # dm-control's own scene differs (no fog, snow)
+    assert physics.render(240, 320, depth=True).ndim == 2  # depth still dm-control's
+    gym = gymnasium.make("petrel_mj/HelixRudder-v0", render_mode="rgb_array")
+    gym.reset(seed=0)
+    core = gym.unwrapped.dm_env.physics
+    assert np.array_equal(gym.render(), decorated(core.model.ptr, core.data.ptr))

@@ -33,9 +33,10 @@ import numpy as np
 import pytest
 
 from petrel_mj import cli
-from petrel_mj.outputs import render, video
+from petrel_mj.engine import render
+from petrel_mj.outputs import video
 from petrel_mj.errors import PetrelError
-from petrel_mj.outputs.render import Renderer, RenderError
+from petrel_mj.engine.render import Renderer, RenderError
 
 GOLDEN = Path(__file__).parent / "golden" / "start_chase_160x120.png"
 GOLDEN_SIZE = (160, 120)  # width, height
@@ -327,7 +328,7 @@ def test_unknown_backend_name(clean_backend):
 
 _REAL_FALLBACK = """
 import petrel_mj
-from petrel_mj.outputs import render
+from petrel_mj.engine import render
 try:
     render.open_context(32, 32)
 except render.RenderError as exc:

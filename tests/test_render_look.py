@@ -24,8 +24,8 @@ import numpy as np
 import pytest
 
 from petrel_mj.analysis.experiments import EXPERIMENTS
-from petrel_mj.outputs import render
-from petrel_mj.outputs.render import Renderer
+from petrel_mj.engine import render
+from petrel_mj.engine.render import Renderer
 
 W, H = 320, 240
 RUDDER_HELIX = EXPERIMENTS["helix-rudder"].controls
@@ -203,7 +203,7 @@ def test_gl_failure_falls_back_to_mujoco_geoms(monkeypatch, caplog):
 
     with Renderer(sim.model, W, H) as r, Renderer(sim.model, W, H, decorations="geoms") as ref:
         monkeypatch.setattr(Renderer, "_draw_gl", broken)
-        with caplog.at_level(logging.WARNING, logger="petrel_mj.outputs.render"):
+        with caplog.at_level(logging.WARNING, logger="petrel_mj.engine.render"):
             img = r.render(sim.data)
         assert r.decorations == "geoms"
         assert "no client arrays here" in caplog.text

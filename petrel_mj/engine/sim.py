@@ -28,6 +28,7 @@ from mujoco import rollout as mj_rollout
 from petrel_mj import frames
 
 from petrel_mj.engine import hook
+from petrel_mj.engine.render import Renderer
 from petrel_mj.errors import SimulationDiverged, StepLimitError
 from petrel_mj.engine.model import (DEFAULT_INTEGRATOR, DEFAULT_TIMESTEP, MIN_TIMESTEP,
                                     ModelIndex, build_model)
@@ -203,6 +204,7 @@ class Simulation:
         self.data = mujoco.MjData(self.model)
         self._block = hook.BlockGuard(self.model)
         self._state = np.empty(mujoco.mj_stateSize(self.model, mujoco.mjtState.mjSTATE_INTEGRATION))
+        self._renderer = None
         self.index = ModelIndex.of(self.model)
         self._ctrl_ids = np.array([self.index.actuator[n] for n in CONTROL_NAMES])
         self.controls = {name: 0.0 for name in CONTROL_NAMES}
@@ -231,6 +233,8 @@ class Simulation:
         """
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
+        if self._renderer is not None:
+            self._renderer.reset_trail()
         self.controls = {name: 0.0 for name in CONTROL_NAMES}
         self.set_controls(controls or {})
         nu = (u0, 0.0, 0.0, 0.0, 0.0, 0.0) if nu is None else nu
@@ -288,6 +292,17 @@ class Simulation:
                         mujoco.mj_setState(m, d, good, kind)
                         raise
                 raise first
+
+    def render(self, width: int = 640, height: int = 480, camera="chase") -> np.ndarray:
+        """The vehicle now, as an (height, width, 3) uint8 image of the underwater scene that
+        ``petrel-mj video`` renders (fog, marine snow, the trail since the last reset).
+        ``camera``: a camera of the model ("chase", "side", "top") or its id."""
+        renderer = self._renderer
+        if renderer is None or (renderer.width, renderer.height) != (width, height):
+            if renderer is not None:
+                renderer.close()
+            renderer = self._renderer = Renderer(self.model, width, height)
+        return renderer.render(self.data, camera)
 
     def paper_state(self) -> np.ndarray:
         """(t, xi, eta, zeta, phi, theta, psi, u, v, w, p, q, r) of the hull, paper frames."""

@@ -28,7 +28,7 @@ from petrel_mj.analysis.experiments import EXPERIMENTS
 from petrel_mj.atomic import atomic_path
 from petrel_mj.engine.sim import MAX_STEPS, Simulation
 from petrel_mj.errors import PetrelError
-from petrel_mj.outputs.render import Renderer
+from petrel_mj.engine.render import Renderer
 from petrel_mj.tasks.controllers import baseline_for
 
 DEFAULT_FPS = 30

@@ -39,7 +39,7 @@ import numpy as np
 from petrel_mj import _gl_probe
 from petrel_mj.errors import PetrelError
 
-log = logging.getLogger("petrel_mj.outputs.render")
+log = logging.getLogger("petrel_mj.engine.render")
 #: largest image side tried at all (Mesa's GL_MAX_RENDERBUFFER_SIZE; NVIDIA allows 32768, but
 #: a 16384^2 MuJoCo offscreen buffer at 4 multisamples already takes about 10 GiB): checked
 #: before the context is made, since OSMesa allocates a width x height float buffer for it
