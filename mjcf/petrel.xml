@@ -57,7 +57,7 @@
       <geom name="wing" type="box" pos="-0.05 0 0" size="0.12 0.65 0.01" material="wing"/>
       <camera name="chase" mode="trackcom" pos="-7 -4 2.5" xyaxes="0.4961 -0.8682 0 0.2572 0.1469 0.9551"/>
       <camera name="side" mode="trackcom" pos="0 -12 0" xyaxes="1 0 0 0 0 1"/>
-      <camera name="top" mode="trackcom" pos="0 0 15" xyaxes="1 0 0 0 1 0"/>
+      <camera name="top" mode="trackcom" pos="0 0 8" xyaxes="1 0 0 0 1 0"/>
 
       <body name="roll_mass" pos="0.63 0 0">
         <joint name="roll" type="hinge" axis="1 0 0" range="-1.7278759594743862 1.7278759594743862" armature="11.105716611111111"/>

@@ -441,13 +441,15 @@ def cmd_video(args) -> int:
     try:
         info = record(args.name, args.output, camera=args.camera, seconds=args.seconds,
                       speedup=args.speedup, width=args.width, height=args.height, seed=args.seed,
-                      progress=progress, params=_load_vehicle(args))
+                      progress=progress, params=_load_vehicle(args), overlay=args.overlay)
     finally:
         bar.close()
     print(backend_message(), file=sys.stderr)
+    length = info["frames"] / info["fps"]
     print(f"wrote {info['path']}: {info['frames']} frames {info['width']}x{info['height']} at "
-          f"{info['fps']:g} fps, {info['simulated_s']:g} s simulated at {info['speedup']:g}x, "
-          f"camera {info['camera']}")
+          f"{info['fps']} fps ({length:.1f} s of video), t = {info['start_s']:g} to "
+          f"{info['end_s']:g} s simulated ({info['simulated_s']:g} s) at {info['speedup']:.4g}x, "
+          f"camera {info['camera']}{', overlay' if args.overlay else ''}")
     return 0
 
 
@@ -823,6 +825,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--width", type=int, default=640)
     p.add_argument("--height", type=int, default=480)
     p.add_argument("--seed", type=_seed, default=0)
+    p.add_argument("--no-overlay", dest="overlay", action="store_false",
+                   help="no time, depth, speed and controls in the corner of the frames")
     _vehicle_options(p)
     p.set_defaults(func=cmd_video)
 

@@ -231,3 +231,43 @@ def test_simulation_physics_and_gym_render_the_underwater_scene():
     gym.reset(seed=0)
     core = gym.unwrapped.dm_env.physics
     assert np.array_equal(gym.render(), decorated(core.model.ptr, core.data.ptr))
+
+
+def test_a_video_reports_what_it_rendered_at_an_exact_frame_rate(tmp_path):
+    """Before: `video waypoint` said "400 s simulated" for an episode that ended at 99 s,
+    at frame rates such as 30.1205 fps."""
+    import mediapy
+
+    from petrel_mj.outputs.video import record
+
+    out = tmp_path / "waypoint.mp4"
+    info = record("waypoint", out, width=160, height=128, overlay=True)
+    assert isinstance(info["fps"], int) and abs(info["fps"] - 30) <= 1
+    assert info["end_s"] < 150.0 < tasks.load("waypoint").task.time_limit  # B reached early
+    assert info["simulated_s"] == pytest.approx(info["end_s"] - info["start_s"])
+    video = mediapy.read_video(out)
+    assert len(video) == info["frames"] and video.metadata.fps == info["fps"]
+    # the video plays at its speed-up: frames apart by speedup / fps simulated seconds
+    assert info["simulated_s"] == pytest.approx((info["frames"] - 1) * info["speedup"] / info["fps"])
+    plain = tmp_path / "plain.mp4"
+    record("waypoint", plain, width=160, height=128, seconds=5.0)
+    with_text = mediapy.read_video(record("waypoint", tmp_path / "o.mp4", width=160, height=128,
+                                          seconds=5.0, overlay=True)["path"])
+    without = mediapy.read_video(plain)
+    corner = (slice(0, 40), slice(0, 80))
+    assert np.abs(with_text[-1][corner].astype(int) - without[-1][corner].astype(int)).mean() > 5
+
+
+def test_the_overlay_shows_the_state_and_the_controls():
+    from petrel_mj import Simulation
+    from petrel_mj.outputs.video import overlay_text
+
+    sim = Simulation()
+    sim.reset({"dB": 7, "dlp": 0.1, "n": 8.0, "delta_v": 0.5})
+    sim.run(10.0)
+    text = overlay_text(sim.model, sim.data)
+    lines = dict(line.split("\t") for line in text.splitlines())
+    state = sim.paper_state()
+    assert lines["t"] == "10.0 s" and lines["depth"] == f"{-state[2]:.2f} m"
+    assert lines["dB, dlp"] == "7 N, 0.1 m" and lines["delta_r, n"] == "0 deg, 480 rev/min"
+    assert lines["delta_h, delta_v"] == f"0 deg, {np.degrees(0.5):.3g} deg"

@@ -227,7 +227,9 @@ class Renderer:
             model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
             model.vis.global_.offheight = max(model.vis.global_.offheight, height)
             try:
-                self._mjr = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
+                font = (mujoco.mjtFontScale.mjFONTSCALE_100 if height < 480 else
+                        mujoco.mjtFontScale.mjFONTSCALE_150)  # the overlay's text size
+                self._mjr = mujoco.MjrContext(model, font)
             except mujoco.FatalError as exc:
                 raise RenderError(f"MuJoCo could not make a {width}x{height} offscreen buffer: "
                                   f"{exc}") from None
@@ -749,8 +751,11 @@ class Renderer:
                 self.decorations = "geoms"
                 self._draw(data)
 
-    def render(self, data: mujoco.MjData, camera="chase") -> np.ndarray:
-        """An RGB image (height, width, 3) of ``data`` from ``camera`` (name or id)."""
+    def render(self, data: mujoco.MjData, camera="chase", overlay: str | None = None) -> np.ndarray:
+        """An RGB image (height, width, 3) of ``data`` from ``camera`` (name or id).
+
+        ``overlay``: text drawn in the top-left corner, lines separated by newlines, each
+        ``label<TAB>value`` (MuJoCo's own font, ``mjr_overlay``)."""
         self._context.make_current()
         self._remember(data)
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
@@ -759,6 +764,10 @@ class Renderer:
             self._draw(data)
         finally:
             self.model.vis.rgba.haze[:] = self._haze0
+        if overlay:
+            labels, values = zip(*(line.partition("\t")[::2] for line in overlay.split("\n")))
+            mujoco.mjr_overlay(mujoco.mjtFont.mjFONT_NORMAL, mujoco.mjtGridPos.mjGRID_TOPLEFT,
+                               self._rect, "\n".join(labels), "\n".join(values), self._mjr)
         mujoco.mjr_readPixels(self._rgb, None, self._rect, self._mjr)
         return np.flipud(self._rgb).copy()
 

@@ -23,8 +23,10 @@ import mediapy
 import mujoco
 import numpy as np
 
+from petrel_mj import frames as _frames
 from petrel_mj import tasks
 from petrel_mj.analysis.experiments import EXPERIMENTS
+from petrel_mj.engine.model import ModelIndex
 from petrel_mj.atomic import atomic_path
 from petrel_mj.engine.sim import MAX_STEPS, Simulation
 from petrel_mj.errors import PetrelError
@@ -49,7 +51,7 @@ X264_PRESET = "veryfast"
 #: frames rendered but not yet handed to ffmpeg, at most (640x480: 0.9 MB each)
 FEED_DEPTH = 8
 #: what a task video's frame copies of the physics state (mj_getState / mj_setState)
-_FRAME_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+_FRAME_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS | mujoco.mjtState.mjSTATE_CTRL  # ctrl: the overlay
 
 
 def configure_ffmpeg() -> str:
@@ -179,15 +181,41 @@ def _atomic_video_path(path: Path):
         yield tmp
 
 
+#: the overlay's controls (the Table I order): label, unit, factor from the Table I unit
+_OVERLAY_CONTROLS = (("dB", "N", 1.0), ("dlp", "m", 1.0), ("delta_r", "deg", 180.0 / math.pi),
+                     ("n", "rev/min", 60.0), ("delta_h", "deg", 180.0 / math.pi),
+                     ("delta_v", "deg", 180.0 / math.pi))
+
+
+def overlay_text(model: mujoco.MjModel, data: mujoco.MjData, index: ModelIndex | None = None) -> str:
+    """The video overlay of a state: time, depth, speed and the six controls, one
+    ``label<TAB>value`` line each (paper frames, through :mod:`petrel_mj.frames`)."""
+    index = index or ModelIndex.of(model)
+    qa, da = index.hull_qpos, index.hull_dof
+    position, _angles, nu = _frames.mujoco_free_to_paper(data.qpos[qa:qa + 7], data.qvel[da:da + 6])
+    lines = [f"t\t{data.time:.1f} s", f"depth\t{-position[1]:.2f} m",
+             f"speed\t{math.sqrt(nu[0] ** 2 + nu[1] ** 2 + nu[2] ** 2):.3f} m/s"]
+    shown = [f"{data.ctrl[index.actuator[name]] * factor:.3g} {unit}"
+             for name, unit, factor in _OVERLAY_CONTROLS]
+    for k in range(0, len(shown), 2):  # two controls a line
+        lines.append(f"{_OVERLAY_CONTROLS[k][0]}, {_OVERLAY_CONTROLS[k + 1][0]}\t"
+                     f"{shown[k]}, {shown[k + 1]}")
+    return "\n".join(lines)
+
+
 def record(name: str, output, *, camera: str = "chase", seconds: float | None = None,
            speedup: float | None = None, width: int = 640, height: int = 480,
            fps: int = DEFAULT_FPS, seed: int = 0,
-           progress: Callable[[int, int], None] | None = None, params=None) -> dict:
+           progress: Callable[[int, int], None] | None = None, params=None,
+           overlay: bool = False) -> dict:
     """Render ``name`` (experiment or task) of vehicle ``params`` (default: the paper's
-    PETREL) to an MP4; returns what was written.
+    PETREL) to an MP4; returns what was written: frames, the simulated seconds they span
+    (less than asked when an episode ends early), the frame rate (exactly ``fps``) and the
+    speed-up it plays at (``speedup`` rounded to whole physics steps per frame).
 
     ``speedup``: simulated seconds per video second (None: so that the clip lasts at
-    most 20 s). Width and height must be even (H.264 4:2:0).
+    most 20 s). Width and height must be even (H.264 4:2:0). ``overlay``: time, depth,
+    speed and the six controls in a corner of each frame (:func:`overlay_text`).
     """
     if width % 2 or height % 2 or width < 16 or height < 16:
         raise PetrelError(f"--width and --height must be even and >= 16, got {width}x{height}")
@@ -210,7 +238,10 @@ def record(name: str, output, *, camera: str = "chase", seconds: float | None = 
                 duration = tasks.load(name).task.time_limit if name in tasks.ALL else 1.0
         speedup = max(1.0, duration / AUTO_CLIP_SECONDS)
     model, data, total, interval, frames = frame_source(name, seconds, speedup / fps, seed, params)
-    video_fps = speedup / interval  # keeps playback at `speedup` whatever the frame interval
+    # a whole number of frames per second, nearest to what the speed-up asks with whole
+    # physics steps per frame; the speed-up is then what it plays at (exact when it can be)
+    video_fps = max(1, int(round(speedup / interval)))
+    speedup = interval * video_fps
     frames_f = total / interval
     if frames_f + 1 > MAX_FRAMES:
         raise PetrelError(f"--seconds {total:g} at --speedup {speedup:g} makes {frames_f + 1:.3g} "
@@ -223,6 +254,8 @@ def record(name: str, output, *, camera: str = "chase", seconds: float | None = 
                           f"shorten --seconds")
     expected = int(math.floor(frames_f + 1e-9)) + 1
     count = 0
+    first = None
+    index = ModelIndex.of(model) if overlay else None
     quantizer = 20 if width * height <= 640 * 480 else 28  # mediapy's own default
     with Renderer(model, width, height) as renderer:
         renderer.camera_id(camera)  # unknown camera: fail before rendering anything
@@ -232,8 +265,10 @@ def record(name: str, output, *, camera: str = "chase", seconds: float | None = 
                                      ffmpeg_args=["-preset", X264_PRESET]) as writer:
                 feed = _FrameFeed(writer)
                 try:
-                    for _t in frames:
-                        feed.add(renderer.render(data, camera))
+                    for t in frames:
+                        text = overlay_text(model, data, index) if overlay else None
+                        feed.add(renderer.render(data, camera, overlay=text))
+                        first = t if first is None else first
                         count += 1
                         if progress is not None:
                             progress(count, expected)
@@ -242,7 +277,10 @@ def record(name: str, output, *, camera: str = "chase", seconds: float | None = 
                     raise
                 feed.finish()
     return {"path": str(output), "frames": count, "fps": video_fps, "speedup": speedup,
-            "width": width, "height": height, "camera": camera, "simulated_s": total}
+            "width": width, "height": height, "camera": camera,
+            # frames are `interval` apart: what they span, in whole frame intervals
+            "simulated_s": max(count - 1, 0) * interval, "start_s": first,
+            "end_s": None if first is None else first + max(count - 1, 0) * interval}
 
 
 class _FrameFeed:
