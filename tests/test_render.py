@@ -526,11 +526,11 @@ def test_failed_recording_leaves_nothing(tmp_path, monkeypatch):
     real = Renderer.render
     count = {"n": 0}
 
-    def flaky(self, data, camera="chase"):
+    def flaky(self, data, camera="chase", overlay=None):
         count["n"] += 1
         if count["n"] > 3:
             raise RuntimeError("render failed mid-video")
-        return real(self, data, camera)
+        return real(self, data, camera, overlay)
 
     monkeypatch.setattr(Renderer, "render", flaky)
     keep = tmp_path / "keep.mp4"
