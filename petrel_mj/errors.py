@@ -25,6 +25,20 @@ class SimulationDiverged(PetrelError, RuntimeError):
     """MuJoCo reported a warning or the state became non-finite during a step."""
 
 
+class BatchDiverged(SimulationDiverged):
+    """Members of a batched rollout (:func:`petrel_mj.rollout`) diverged; the others ran to
+    the end.
+
+    ``failures`` maps each diverged member's index to its one-line reason; ``rows`` is the
+    whole batch's result, shaped (batch, samples, columns), NaN in a diverged member's
+    samples from its failing step on.
+    """
+
+    def __init__(self, message: str, *, failures: dict, rows):
+        super().__init__(message)
+        self.failures, self.rows = dict(failures), rows
+
+
 class HookError(PetrelError, RuntimeError):
     """The PETREL hydrodynamics hook is not MuJoCo's passive callback, or did not run in a
     step: the vehicle would have moved with no hydrodynamics."""

@@ -41,12 +41,45 @@ def cardan_matrix(phi, theta, psi):
     return ry @ rz @ rx
 
 
+# The rotation and angle arithmetic below is written once, elementwise, and runs on Python
+# floats (one state) or on numpy arrays (stacked states) with the same operations in the same
+# order; sqrt is correctly rounded and the angles are libm's (math.asin, math.atan2, mapped
+# over arrays), so a state gives the same bits alone or inside a batch.
+_asin_each = np.frompyfunc(math.asin, 1, 1)
+_atan2_each = np.frompyfunc(math.atan2, 2, 1)
+
+
+def _scalar_ops():
+    return math.sqrt, math.asin, math.atan2, lambda v: max(-1.0, min(1.0, v))
+
+
+def _array_ops():
+    return (np.sqrt, lambda v: _asin_each(v).astype(float),
+            lambda y, x: _atan2_each(y, x).astype(float), lambda v: np.clip(v, -1.0, 1.0))
+
+
+def _cardan(s_theta, phi_y, phi_x, psi_y, psi_x, ops):
+    """(phi, theta, psi) from the paper-rotation entries R[1, 0], -R[1, 2], R[1, 1], -R[2, 0],
+    R[0, 0] (elementwise)."""
+    _sqrt, asin, atan2, clip = ops
+    return atan2(phi_y, phi_x), asin(clip(s_theta)), atan2(psi_y, psi_x)
+
+
+def _rotation(w, x, y, z, ops):
+    """The nine entries (row-major) of the rotation of quaternion (w, x, y, z), normalised
+    (elementwise)."""
+    n = ops[0](((w * w + x * x) + y * y) + z * z)
+    w, x, y, z = w / n, x / n, y / n, z / n
+    return (1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
+            2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
+            2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y))
+
+
 def cardan_angles(R):
     """(phi, theta, psi) of a paper body-to-earth rotation R = Ry(psi) Rz(theta) Rx(phi)."""
-    theta = math.asin(max(-1.0, min(1.0, R[1, 0])))
-    phi = math.atan2(-R[1, 2], R[1, 1])
-    psi = math.atan2(-R[2, 0], R[0, 0])
-    return phi, theta, psi
+    R = np.asarray(R, float)
+    return _cardan(float(R[1, 0]), float(-R[1, 2]), float(R[1, 1]), float(-R[2, 0]),
+                   float(R[0, 0]), _scalar_ops())
 
 
 def cardan_rates(phi, theta, p, q, r):
@@ -60,12 +93,8 @@ def cardan_rates(phi, theta, p, q, r):
 
 def quat_to_matrix(quat):
     """MuJoCo quaternion (w, x, y, z) -> 3x3 rotation body -> world."""
-    w, x, y, z = np.asarray(quat, float) / np.linalg.norm(quat)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+    w, x, y, z = (float(c) for c in np.asarray(quat, float))
+    return np.array(_rotation(w, x, y, z, _scalar_ops())).reshape(3, 3)
 
 
 def matrix_to_quat(R):
@@ -85,13 +114,32 @@ def mujoco_free_to_paper(qpos7, qvel6):
     """Free-joint qpos (7) and qvel (6) -> paper (position, angles, nu).
 
     Returns position (xi, eta, zeta), angles (phi, theta, psi) and nu = (u, v, w, p, q, r).
+    Stacked states, ``qpos7`` (..., 7) and ``qvel6`` (..., 6), give arrays (..., 3),
+    (..., 3) and (..., 6), each state bit for bit what it gives alone.
     """
-    R = quat_to_matrix(qpos7[3:7])
-    position = P.T @ qpos7[:3]
-    angles = cardan_angles(P.T @ R @ P)
-    v_body = R.T @ qvel6[:3]
-    nu = np.concatenate([P.T @ v_body, P.T @ qvel6[3:6]])
-    return position, angles, nu
+    qpos7, qvel6 = np.asarray(qpos7, float), np.asarray(qvel6, float)
+    if qpos7.ndim == 1 and qvel6.ndim == 1:
+        ops = _scalar_ops()
+        px, py, pz, qw, qx, qy, qz = qpos7.tolist()
+        vx, vy, vz, wx, wy, wz = qvel6.tolist()
+    else:
+        if qpos7.shape[-1:] != (7,) or qvel6.shape[-1:] != (6,) or qpos7.shape[:-1] != qvel6.shape[:-1]:
+            raise ValueError(f"free-joint states must be (..., 7) and (..., 6) with the same leading "
+                             f"shape, got {qpos7.shape} and {qvel6.shape}")
+        ops = _array_ops()
+        px, py, pz, qw, qx, qy, qz = np.moveaxis(qpos7, -1, 0)
+        vx, vy, vz, wx, wy, wz = np.moveaxis(qvel6, -1, 0)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = _rotation(qw, qx, qy, qz, ops)
+    # paper rotation P^T R P: its [1, 0], -[1, 2], [1, 1], -[2, 0], [0, 0] are these of R
+    angles = _cardan(r20, r21, r22, r10, r00, ops)
+    # body velocity R^T v in MuJoCo body axes, then paper axes (x, z, -y)
+    b0 = (r00 * vx + r10 * vy) + r20 * vz
+    b1 = (r01 * vx + r11 * vy) + r21 * vz
+    b2 = (r02 * vx + r12 * vy) + r22 * vz
+    position, nu = (px, pz, -py), (b0, b2, -b1, wx, wz, -wy)
+    if ops[1] is math.asin:
+        return np.array(position), angles, np.array(nu)
+    return np.stack(position, -1), np.stack(angles, -1), np.stack(nu, -1)
 
 
 def paper_velocity_to_mujoco_free(quat, nu):

@@ -1,10 +1,13 @@
 """Evaluation of designs, in this process, in a local process pool, or on a Ray cluster.
 
-Every backend calls the same :func:`evaluate` with the same plain-data payload, so a
-design gives bitwise the same numbers wherever it runs. Workers run single-threaded
-(OMP/BLAS thread counts 1). The parent consumes results as they finish; at most
-``2 x workers`` designs are in flight, so a killed study loses little work. Local workers
-exit when the study process dies, however it dies (SIGKILL included): see
+Every backend calls the same :func:`evaluate_many` with the same plain-data payload, so a
+design gives bitwise the same numbers wherever it runs. A task is one design, or, in a study
+with MuJoCo ``simulate`` scenarios, :data:`DESIGN_BATCH` designs whose runs go through one
+batched rollout (:data:`petrel_mj.studies.metrics.BATCH_RUNNERS`: the same rows as one run a
+design, so the same numbers however the designs are grouped). Workers run single-threaded
+(OMP/BLAS thread counts 1, rollouts on one thread). The parent consumes results as they
+finish; at most ``2 x workers`` tasks are in flight, so a killed study loses little work.
+Local workers exit when the study process dies, however it dies (SIGKILL included): see
 :func:`_exit_with_parent`.
 """
 from __future__ import annotations
@@ -12,6 +15,7 @@ from __future__ import annotations
 import contextlib
 import copy
 import ctypes
+import itertools
 import math
 import os
 import signal
@@ -30,6 +34,8 @@ from petrel_mj.studies.spec import StudyError
 THREAD_ENV = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
                                 "NUMEXPR_NUM_THREADS", "NUMBA_NUM_THREADS", "VECLIB_MAXIMUM_THREADS")}
 BACKENDS = ("local", "ray", "serial")
+#: designs per task in a study with batched scenarios (MuJoCo ``simulate``); else 1
+DESIGN_BATCH = 16
 
 
 def design_seed(study_seed: int, design_id: int) -> int:
@@ -40,14 +46,22 @@ def design_seed(study_seed: int, design_id: int) -> int:
 class Evaluator:
     """Evaluates designs of one study payload (see :meth:`Study.payload`)."""
 
-    def __init__(self, payload: dict):
+    def __init__(self, payload: dict, threads: int = 1):
         self.payload = payload
+        self.threads = threads
         self.base = from_dict(payload["vehicle"], source=payload["vehicle_source"])
         self.by_scenario: dict[str, list] = {}
         for column, scen, metric in payload["metrics"]:
             self.by_scenario.setdefault(scen, []).append((column, metric))
+        self.batched = [scen for scen in self.by_scenario
+                        if payload["scenarios"][scen]["kind"] in M.BATCH_RUNNERS]
 
-    def __call__(self, design_id: int, values: dict) -> dict:
+    def batch_size(self) -> int:
+        """Designs per task: :data:`DESIGN_BATCH` if a scenario runs batched, else 1."""
+        return DESIGN_BATCH if self.batched else 1
+
+    def _prepare(self, values: dict):
+        """(params or the vehicle's error, power, scenario settings of the design)."""
         p = self.payload
         vehicle, scenario, power = {}, {}, dict(p["power"]) if p["power"] else None
         for name, targets in p["variables"]:
@@ -59,48 +73,109 @@ class Evaluator:
                     power[path[0]] = float(x)
                 else:
                     scenario.setdefault(path[0], []).append((tuple(path[1:]), x))
-        metrics = {column: math.nan for column, _s, _m in p["metrics"]}
         try:
             params = self.base.with_overrides(vehicle) if vehicle else self.base
         except ParameterError as exc:
-            return {"status": "failed", "error": f"vehicle: {exc}", "metrics": metrics}
-        seed = design_seed(p["seed"], design_id)
-        errors = []
-        for scen, columns in self.by_scenario.items():
-            spec = p["scenarios"][scen]
-            settings = copy.deepcopy(spec["settings"])
+            return f"vehicle: {exc}", power, {}
+        settings = {}
+        for scen in self.by_scenario:
+            s = copy.deepcopy(p["scenarios"][scen]["settings"])
             for path, x in scenario.get(scen, ()):
                 if len(path) == 1:
-                    settings[path[0]] = x
+                    s[path[0]] = x
                 else:
-                    settings.setdefault(path[0], {})
-                    settings[path[0]] = dict(settings[path[0]] or {})
-                    settings[path[0]][path[1]] = x
+                    s.setdefault(path[0], {})
+                    s[path[0]] = dict(s[path[0]] or {})
+                    s[path[0]][path[1]] = x
+            settings[scen] = s
+        return params, power, settings
+
+    def __call__(self, design_id: int, values: dict) -> dict:
+        return self.many([(design_id, values)])[0]
+
+    def many(self, items) -> list[dict]:
+        """Evaluate designs ``[(design_id, values), ...]``; their results in that order. The
+        batched scenarios of all of them run first, together; then each design in turn."""
+        p = self.payload
+        prepared = [self._prepare(values) for _i, values in items]
+        outcomes: dict[tuple, object] = {}
+        for scen in self.batched:
+            kind = p["scenarios"][scen]["kind"]
+            ks = [k for k, (params, _pw, _s) in enumerate(prepared) if not isinstance(params, str)]
+            jobs = [(prepared[k][0], prepared[k][2][scen], prepared[k][1]) for k in ks]
             try:
-                result = M.RUNNERS[spec["kind"]](params, settings, power, seed)
-                for column, metric in columns:
-                    metrics[column] = float(result[metric])
-            except M.ScenarioFailed as exc:
-                errors.append(f"{scen}: {exc}")
-            except Exception as exc:  # noqa: BLE001 - a design's failure is a result, not a crash
-                errors.append(f"{scen}: {type(exc).__name__}: {exc}")
-        return {"status": "failed" if errors else "ok", "error": "; ".join(errors) or None,
-                "metrics": metrics}
+                got = M.BATCH_RUNNERS[kind](jobs, threads=self.threads)
+            except Exception as exc:  # noqa: BLE001 - then every design of the task has it
+                got = [exc] * len(jobs)
+            for k, outcome in zip(ks, got):
+                outcomes[k, scen] = outcome
+        results = []
+        for k, (design_id, _values) in enumerate(items):
+            params, power, settings = prepared[k]
+            metrics = {column: math.nan for column, _s, _m in p["metrics"]}
+            if isinstance(params, str):
+                results.append({"status": "failed", "error": params, "metrics": metrics})
+                continue
+            seed = design_seed(p["seed"], design_id)
+            errors = []
+            for scen, columns in self.by_scenario.items():
+                try:
+                    if (k, scen) in outcomes:
+                        result = outcomes[k, scen]
+                        if isinstance(result, BaseException):
+                            raise result
+                    else:
+                        result = M.RUNNERS[p["scenarios"][scen]["kind"]](params, settings[scen],
+                                                                         power, seed)
+                    for column, metric in columns:
+                        metrics[column] = float(result[metric])
+                except M.ScenarioFailed as exc:
+                    errors.append(f"{scen}: {exc}")
+                except Exception as exc:  # noqa: BLE001 - a design's failure is a result, not a crash
+                    errors.append(f"{scen}: {type(exc).__name__}: {exc}")
+            results.append({"status": "failed" if errors else "ok",
+                            "error": "; ".join(errors) or None, "metrics": metrics})
+        return results
 
 
 _EVALUATORS: dict[str, Evaluator] = {}
 
 
-def evaluate(payload: dict, design_id: int, values: dict) -> dict:
-    """Evaluate one design; the result adds wall time and worker name (not part of the row)."""
+def _evaluator(payload: dict) -> Evaluator:
     ev = _EVALUATORS.get(payload["hash"])
     if ev is None:
         ev = _EVALUATORS[payload["hash"]] = Evaluator(payload)
+    return ev
+
+
+def evaluate_many(payload: dict, items) -> list[tuple]:
+    """Evaluate designs ``[(design_id, values), ...]`` together: ``[(design_id, values,
+    result), ...]``, each result with its share of the wall time and the worker's name (not
+    part of the row)."""
+    items = [(int(i), v) for i, v in items]
     t0 = time.perf_counter()
-    result = ev(design_id, values)
-    result["elapsed_s"] = time.perf_counter() - t0
-    result["worker"] = f"{socket.gethostname()}:{os.getpid()}"
-    return result
+    results = _evaluator(payload).many(items)
+    share = (time.perf_counter() - t0) / max(1, len(items))
+    worker = f"{socket.gethostname()}:{os.getpid()}"
+    for result in results:
+        result["elapsed_s"], result["worker"] = share, worker
+    return [(i, v, r) for (i, v), r in zip(items, results)]
+
+
+def evaluate(payload: dict, design_id: int, values: dict) -> dict:
+    """Evaluate one design; the result adds wall time and worker name (not part of the row)."""
+    return evaluate_many(payload, [(design_id, values)])[0][2]
+
+
+def _tasks(payload: dict, items):
+    """``items`` cut into tasks of the study's batch size (in order)."""
+    size = _evaluator(payload).batch_size()
+    items = iter(items)
+    while True:
+        task = list(itertools.islice(items, size))
+        if not task:
+            return
+        yield task
 
 
 # ------------------------------------------------------------------------- local pool
@@ -147,8 +222,8 @@ def _init_worker(payload, parent_pid=None):
     _EVALUATORS[payload["hash"]] = Evaluator(payload)
 
 
-def _evaluate_in_worker(design_id, values):
-    return evaluate(_WORKER_PAYLOAD, design_id, values)
+def _evaluate_in_worker(task):
+    return evaluate_many(_WORKER_PAYLOAD, task)
 
 
 @contextlib.contextmanager
@@ -180,8 +255,8 @@ class SerialBackend:
         self.payload = payload
 
     def run(self, items):
-        for design_id, values in items:
-            yield design_id, values, evaluate(self.payload, design_id, values)
+        for task in _tasks(self.payload, items):
+            yield from evaluate_many(self.payload, task)
 
     def __exit__(self, *exc):
         return False
@@ -204,6 +279,7 @@ class LocalBackend:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
+        self.payload = payload
         self._env = _environ(THREAD_ENV)
         self._env.__enter__()
         self.pool = ProcessPoolExecutor(max_workers=self.workers,
@@ -214,29 +290,28 @@ class LocalBackend:
         from concurrent.futures import FIRST_COMPLETED, wait
         from concurrent.futures.process import BrokenProcessPool
 
-        items = iter(items)
+        tasks = _tasks(self.payload, items)
         pending = {}
         window = 2 * self.workers
 
         def fill():
             while len(pending) < window:
-                try:
-                    design_id, values = next(items)
-                except StopIteration:
+                task = next(tasks, None)
+                if task is None:
                     return
-                pending[self.pool.submit(_evaluate_in_worker, design_id, values)] = (design_id, values)
+                pending[self.pool.submit(_evaluate_in_worker, task)] = task
 
         fill()
         while pending:
             done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
-            for fut in sorted(done, key=lambda f: pending[f][0]):
-                design_id, values = pending.pop(fut)
+            for fut in sorted(done, key=lambda f: pending[f][0][0]):
+                task = pending.pop(fut)
                 try:
-                    result = fut.result()
+                    results = fut.result()
                 except BrokenProcessPool:
-                    raise StudyError(f"a worker process died while evaluating design {design_id} (or one "
+                    raise StudyError(f"a worker process died while evaluating design {task[0][0]} (or one "
                                      "beside it); the finished designs are stored: rerun with --resume") from None
-                yield design_id, values, result
+                yield from results
             fill()
 
     def __exit__(self, *exc):
@@ -281,35 +356,35 @@ class RayBackend:
                 ray.init(num_cpus=max(1, int(self.workers or os.cpu_count() or 1)), **kwargs)
             self._owns = True
         self.cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
-        self.remote = ray.remote(num_cpus=1, max_retries=0)(evaluate)
+        self.remote = ray.remote(num_cpus=1, max_retries=0)(evaluate_many)
+        self.payload = payload
         self.payload_ref = ray.put(payload)
 
     def run(self, items):
         import ray
 
-        items = iter(items)
+        tasks = _tasks(self.payload, items)
         pending = {}
         window = 2 * self.cpus
 
         def fill():
             while len(pending) < window:
-                try:
-                    design_id, values = next(items)
-                except StopIteration:
+                task = next(tasks, None)
+                if task is None:
                     return
-                pending[self.remote.remote(self.payload_ref, design_id, values)] = (design_id, values)
+                pending[self.remote.remote(self.payload_ref, task)] = task
 
         fill()
         while pending:
             ready, _ = ray.wait(list(pending), num_returns=1)
             for ref in ready:
-                design_id, values = pending.pop(ref)
+                task = pending.pop(ref)
                 try:
-                    result = ray.get(ref)
+                    results = ray.get(ref)
                 except ray.exceptions.RayError as exc:
-                    raise StudyError(f"Ray could not evaluate design {design_id} ({type(exc).__name__}); "
+                    raise StudyError(f"Ray could not evaluate design {task[0][0]} ({type(exc).__name__}); "
                                      "the finished designs are stored: rerun with --resume") from None
-                yield design_id, values, result
+                yield from results
             fill()
 
     def __exit__(self, *exc):

@@ -22,7 +22,8 @@ Scenario kinds (the key of the scenario's mapping):
 ``simulate: {controls, duration, sample: 0.2, u0: 0.01, engine: mujoco, settle_band: 0.02}``
     A constant-control run from rest (surge u0), :func:`petrel_mj.analysis.experiments.simulate`;
     the pitch response gives overshoot and settling time, the last 30 % of the run the
-    steady figures.
+    steady figures. A study evaluates the MuJoCo ones of many designs together, as one
+    batched rollout (:func:`run_simulate_many`, bit for bit the same rows).
 ``experiment: NAME`` (with ``duration``, ``engine``, ``settle_band``)
     A paper experiment of :data:`petrel_mj.analysis.experiments.EXPERIMENTS` (shortened with
     ``duration``), read like ``simulate``.
@@ -70,7 +71,9 @@ from petrel_mj import tasks
 from petrel_mj.analysis import equilibrium as eq
 from petrel_mj.analysis import experiments, maneuver
 from petrel_mj.analysis.steady import SteadyState, pitch_response
-from petrel_mj.errors import PetrelError
+from petrel_mj.engine import batch
+from petrel_mj.engine.model import DEFAULT_TIMESTEP
+from petrel_mj.errors import BatchDiverged, PetrelError
 from petrel_mj.hydro import propeller_thrust
 from petrel_mj.params import CONTROL_NAMES, bladder_volume, control_vector, in_range
 from petrel_mj.tasks.controllers import baseline_for, run_episode
@@ -356,6 +359,64 @@ def run_simulate(params, settings, power, seed):
     return _run_metrics(params, rows, controls, power, settings["settle_band"])
 
 
+def _outcome(fn, *args):
+    """``fn(*args)``, or the exception it raised (a design's failure is a result)."""
+    try:
+        return fn(*args)
+    except Exception as exc:  # noqa: BLE001 - returned, the evaluator words it per design
+        return exc
+
+
+def run_simulate_many(jobs, threads: int = 1) -> list:
+    """:func:`run_simulate` of many ``(params, settings, power)`` jobs at once.
+
+    The MuJoCo runs of one duration, sample and time step go through one batched rollout
+    (:func:`petrel_mj.engine.batch.rollout`, each vehicle its own model) on ``threads``
+    threads; its rows are bit for bit those run_simulate simulates, so are the metrics, and a
+    failure reads the same (a diverged member: ``SimulationDiverged: simulation diverged
+    after t = ...``). Runs of the reference engine go one by one through run_simulate.
+    Returns, per job, its metrics or the exception run_simulate would raise.
+    """
+    out: list = [None] * len(jobs)
+    groups: dict[tuple, list] = {}
+    for k, (params, settings, power) in enumerate(jobs):
+        if settings["engine"] != "mujoco":
+            out[k] = _outcome(run_simulate, params, settings, power, None)
+            continue
+        try:
+            controls = control_vector(settings["controls"], params)
+            model = batch.build_vehicle(params, timestep=settings.get("timestep") or DEFAULT_TIMESTEP)
+        except (PetrelError, RuntimeError) as exc:
+            out[k] = ScenarioFailed(f"{type(exc).__name__}: {exc}")
+            continue
+        key = (float(settings["duration"]), float(settings["sample"]), float(model.opt.timestep))
+        groups.setdefault(key, []).append((k, model, controls))
+    for (duration, sample, _dt), members in groups.items():
+        try:
+            rows = batch.rollout([m for _k, m, _c in members], [c for _k, _m, c in members],
+                                 initial=[{"u0": jobs[k][1]["u0"]} for k, _m, _c in members],
+                                 duration=duration, sample=sample, threads=threads)
+            failures = {}
+        except BatchDiverged as exc:
+            rows, failures = exc.rows, exc.failures
+        except (PetrelError, RuntimeError) as exc:
+            for k, _m, _c in members:
+                out[k] = ScenarioFailed(f"{type(exc).__name__}: {exc}")
+            continue
+        except Exception as exc:  # noqa: BLE001 - as run_simulate would let it through
+            for k, _m, _c in members:
+                out[k] = exc
+            continue
+        for i, (k, _m, controls) in enumerate(members):
+            params, settings, power = jobs[k]
+            if i in failures:
+                out[k] = ScenarioFailed(f"SimulationDiverged: {failures[i]}")
+            else:
+                out[k] = _outcome(_run_metrics, params, rows[i], controls, power,
+                                  settings["settle_band"])
+    return out
+
+
 def run_experiment_scenario(params, settings, power, seed):
     name = settings["name"]
     try:
@@ -391,3 +452,6 @@ def run_task(params, settings, power, seed):
 
 RUNNERS = {"trim": run_trim, "glide": run_glide, "eq12": run_eq12, "simulate": run_simulate,
            "experiment": run_experiment_scenario, "task": run_task}
+#: scenario kinds whose designs are evaluated together: ``f(jobs, threads) -> outcomes``
+#: with jobs ``(params, settings, power)`` (see :func:`run_simulate_many`)
+BATCH_RUNNERS = {"simulate": run_simulate_many}

@@ -1,0 +1,297 @@
+"""petrel_mj.rollout: batched runs over mujoco.rollout's threads, bit for bit Simulation.run.
+
+Why bitwise: a member starts from the state Simulation.reset writes (the same place_vehicle),
+MuJoCo steps deterministically from the full physics state in any thread (the hook keeps
+nothing between steps that the next one reads), and the rows go through the one frame
+conversion (petrel_mj.frames.mujoco_free_to_paper, elementwise: a state gives the same bits
+alone or stacked) and np.unwrap, whose arithmetic Simulation.run follows.
+"""
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+import petrel_mj
+from petrel_mj import BatchDiverged, BatchRollout, Simulation, frames, load
+from petrel_mj.engine import hook
+from petrel_mj.engine.model import build_model
+from petrel_mj.errors import ControlError, HookBlockError, HookError, SimulationDiverged
+
+HELIX = {"dB": 7.0, "dlp": 0.1, "delta_v": 0.7}  # Fig. 6: about 260 s a turn
+DIVE = {"dB": -5.0, "dlp": -0.05}
+THRUST = {"n": 13.333, "delta_h": 0.1}
+TINY = 3000  # chunk_bytes: chunks of a step or two, so every chunk boundary is crossed
+
+
+def _simulation_rows(controls, duration, sample, params=None, **reset):
+    sim = Simulation(params)
+    sim.reset(controls, **reset)
+    return sim.run(duration, sample)
+
+
+def test_exported_from_the_package():
+    assert petrel_mj.rollout is petrel_mj.engine.batch.rollout
+    assert "rollout" in petrel_mj.__all__ and "BatchRollout" in petrel_mj.__all__
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_batch_equals_simulation_run_bitwise(threads):
+    """Three control sets and two starts, 600 s: more than two turns of the helix (psi
+    unwrapped across them), in one batch on ``threads`` threads."""
+    members = [(HELIX, {}), (DIVE, {"u0": 0.3}), (THRUST, {"position": (1.0, -2.0, 3.0),
+                                                          "angles": (0.1, -0.2, 3.0)})]
+    rows = petrel_mj.rollout(controls=[c for c, _ in members], initial=[i for _, i in members],
+                             duration=600.0, sample=2.0, threads=threads)
+    assert rows.shape == (3, 301, len(petrel_mj.STATE_COLUMNS))
+    for k, (controls, start) in enumerate(members):
+        alone = _simulation_rows(controls, 600.0, 2.0, **start)
+        assert np.array_equal(rows[k], alone), k
+    assert rows[0, -1, 6] - rows[0, 0, 6] > 4 * math.pi  # the helix's heading, unwrapped
+
+
+def test_chunks_and_a_kept_pool_change_no_bit():
+    ref = petrel_mj.rollout(controls=HELIX, duration=20.0, sample=0.2, threads=1)
+    with BatchRollout(2, chunk_bytes=TINY) as pool:
+        for _ in range(2):  # the pool and its MjData are reused
+            assert np.array_equal(pool.run(controls=HELIX, duration=20.0, sample=0.2), ref)
+
+
+def test_control_sequences_equal_simulation_with_set_controls():
+    """Value k of a sequence is held from sample k to sample k + 1."""
+    nsamples, sample = 40, 0.5
+    dv = np.linspace(-0.7, 0.7, nsamples)
+    db = np.where(np.arange(nsamples) < 20, 7.0, -7.0)
+    rows = petrel_mj.rollout(controls={"dB": db, "dlp": 0.1, "delta_v": dv},
+                             duration=nsamples * sample, sample=sample, threads=2)[0]
+    sim = Simulation()
+    sim.reset({"dB": db[0], "dlp": 0.1, "delta_v": dv[0]})
+    expected = [sim.paper_state()]
+    for k in range(nsamples):
+        sim.set_controls(dB=db[k], delta_v=dv[k])
+        sim.step(int(round(sample / sim.timestep)))
+        expected.append(sim.paper_state())
+    expected = np.array(expected)
+    expected[:, 6] = np.unwrap(expected[:, 6])
+    assert np.array_equal(rows, expected)
+    # the same as an array in CONTROL_NAMES order
+    table = np.zeros((1, nsamples, len(petrel_mj.CONTROL_NAMES)))
+    table[0, :, 0], table[0, :, 1], table[0, :, 5] = db, 0.1, dv
+    assert np.array_equal(petrel_mj.rollout(controls=table, duration=nsamples * sample,
+                                            sample=sample, threads=1)[0], rows)
+
+
+def test_variants_get_their_own_parameters():
+    """Two masses, one batch: different runs, each its own Simulation's; compiled models too."""
+    light = load().with_overrides({"main_mass.m": 110.0})
+    heavy = load().with_overrides({"main_mass.m": 125.0})
+    rows = petrel_mj.rollout([light, heavy], HELIX, duration=200.0, threads=2)
+    assert np.abs(rows[0] - rows[1]).max() > 0.1
+    for k, params in enumerate((light, heavy)):
+        assert np.array_equal(rows[k], _simulation_rows(HELIX, 200.0, 1.0, params)), k
+    models = [build_model(p) for p in (heavy, light, heavy)]
+    again = petrel_mj.rollout(models, HELIX, duration=200.0, threads=2)
+    assert np.array_equal(again[0], rows[1]) and np.array_equal(again[1], rows[0])
+    assert np.array_equal(again[2], rows[1])
+
+
+@pytest.mark.parametrize("controls, initial, error, words", [
+    ({"dX": 1.0}, None, ControlError, ["member 0", "unknown control 'dX'", "delta_v"]),
+    ([HELIX, {"dB": 99.0}], None, ControlError, ["member 1", "'dB' = 99", "Table I"]),
+    ({"dB": [7.0] * 9 + [8.0]}, None, ControlError, ["member 0", "sample interval 9", "'dB' = 8"]),
+    ({"dB": [7.0] * 3}, None, ValueError, ["'dB' has shape (3,)", "(10,)"]),
+    ({"dB": float("nan")}, None, ControlError, ["not finite"]),
+    (np.zeros((2, 3, 6)), None, ValueError, ["member 0", "shape (3, 6)", "(1 or 10"]),
+    (np.zeros(5), None, ValueError, ["shape (5,)", "dB, dlp"]),
+    (np.zeros((1, 1, 1, 6)), None, ValueError, ["(1, 1, 1, 6)"]),
+    ([HELIX] * 3, [{}, {}], ValueError, ["controls 3", "initial 2", "1 member"]),
+    (HELIX, {"speed": 1.0}, ValueError, ["unknown initial-state key 'speed'", "u0"]),
+    (HELIX, {"nu": (1.0, 2.0)}, ValueError, ["initial 'nu' must be 6 finite numbers"]),
+])
+def test_bad_input_is_named(controls, initial, error, words):
+    with pytest.raises(error) as info:
+        petrel_mj.rollout(controls=controls, initial=initial, duration=10.0, threads=1)
+    for word in words:
+        assert word in str(info.value), (word, str(info.value))
+
+
+def test_bad_schedule_threads_and_vehicles():
+    with pytest.raises(ValueError, match="whole number of time steps"):
+        petrel_mj.rollout(controls=HELIX, duration=10.0, sample=0.03, threads=1)
+    with pytest.raises(ValueError, match="at least one sample"):
+        petrel_mj.rollout(controls=HELIX, duration=0.1, sample=1.0, threads=1)
+    with pytest.raises(ValueError, match="threads must be"):
+        petrel_mj.rollout(controls=HELIX, duration=10.0, threads=0)
+    with pytest.raises(ValueError, match="vehicles: an empty sequence"):
+        petrel_mj.rollout([], HELIX, duration=10.0, threads=1)
+    with pytest.raises(ValueError, match="vehicle 1: time step 0.01 s differs"):
+        petrel_mj.rollout([build_model(load()), build_model(load(), timestep=0.01)], HELIX,
+                          duration=10.0, threads=1)
+    plain = mujoco.MjModel.from_xml_string(
+        '<mujoco><worldbody><body><freejoint/><geom size=".1"/></body></worldbody></mujoco>')
+    with pytest.raises(ValueError, match="vehicle 0: the MjModel has no 'petrel_hook' block"):
+        petrel_mj.rollout(plain, duration=10.0, threads=1)
+    with pytest.raises(TypeError, match="vehicle 0: expected VehicleParams"):
+        petrel_mj.rollout(["petrel.yaml"], duration=10.0, threads=1)
+
+
+def _stream_until_divergence(sim, duration, sample):
+    rows = []
+    with pytest.raises(SimulationDiverged) as info:
+        for row in sim.stream(duration, sample):
+            rows.append(row)
+    return np.array(rows), str(info.value)
+
+
+@pytest.mark.parametrize("threads, chunk_bytes", [(1, None), (2, None), (2, TINY)])
+def test_divergence_names_the_member_and_the_others_run_on(threads, chunk_bytes):
+    """Member 1 (Euler at 0.1 s) diverges after about a second; members 0 and 2 (implicitfast)
+    finish. The message is Simulation's, naming the member; the rows are Simulation's up to
+    there."""
+    fast, euler = (build_model(load(), timestep=0.1, integrator=i) for i in ("implicitfast", "euler"))
+    kwargs = {} if chunk_bytes is None else {"chunk_bytes": chunk_bytes}
+    with BatchRollout(threads, **kwargs) as pool, pytest.raises(BatchDiverged) as info:
+        pool.run([fast, euler, fast], [HELIX, HELIX, DIVE], duration=5.0, sample=0.5)
+    error = info.value
+    assert isinstance(error, SimulationDiverged) and list(error.failures) == [1]
+    sim = Simulation(timestep=0.1, integrator="euler")
+    sim.reset(HELIX)
+    good, alone = _stream_until_divergence(sim, 5.0, 0.5)
+    assert alone.startswith("simulation diverged after t = ")
+    assert str(error).startswith(f"batch member 1 (vehicle 'petrel'): {alone}")
+    assert error.failures[1] == alone  # in Simulation's words
+    assert "1 of 3 batch members" in str(error) and "mjWARN_BADQACC" in str(error)
+    rows = error.rows
+    assert np.array_equal(rows[1, :len(good)], good) and np.isnan(rows[1, len(good):]).all()
+    for k, controls in ((0, HELIX), (2, DIVE)):
+        sim = Simulation(timestep=0.1)
+        sim.reset(controls)
+        assert np.array_equal(rows[k], sim.run(5.0, 0.5)), k
+
+
+def test_divergence_on_the_very_first_step_is_caught():
+    """A reset on the first step from t = 0 ends at the time a good step would: the stalled
+    probe step still tells it."""
+    with pytest.raises(BatchDiverged) as info:
+        petrel_mj.rollout(controls=HELIX, initial=[{}, {"nu": (1e12, 0, 0, 0, 0, 0)}],
+                          duration=0.02, sample=0.02, threads=1)
+    assert list(info.value.failures) == [1] and "mjWARN_BADQVEL" in str(info.value)
+    assert "after t = 0.0000 s" in str(info.value)
+    assert np.isfinite(info.value.rows[0]).all() and np.isnan(info.value.rows[1, 1]).all()
+
+
+def test_two_members_diverging_are_both_named(capfd, tmp_path, monkeypatch):
+    """On two threads; MuJoCo's warnings go into the error, not to the console or a log."""
+    monkeypatch.chdir(tmp_path)
+    starts = [{"nu": (0, 0, 0, 0, 3e3, 0)}, {}, {"nu": (0, 0, 0, 0, 1e5, 0)}]
+    with pytest.raises(BatchDiverged) as info:
+        petrel_mj.rollout(controls=HELIX, initial=starts, duration=2.0, threads=2)
+    out, err = capfd.readouterr()
+    assert "WARNING" not in out + err and not (tmp_path / "MUJOCO_LOG.TXT").exists()
+    assert "Nan, Inf or huge value" in str(info.value)
+    assert sorted(info.value.failures) == [0, 2]
+    assert str(info.value).startswith("2 of 3 batch members diverged (members 0, 2; the others")
+    assert "batch member 0 (vehicle 'petrel'): simulation diverged after t = " in str(info.value)
+    assert "batch member 2 (vehicle 'petrel'): simulation diverged after t = " in str(info.value)
+
+
+def test_uninstalled_hook_raises_hook_error():
+    with BatchRollout(1) as pool:
+        hook.uninstall()
+        try:
+            with pytest.raises(HookError, match="hook is not installed"):
+                pool.run(controls=HELIX, duration=10.0)
+        finally:
+            hook.install()
+        assert pool.run(controls=HELIX, duration=1.0).shape == (1, 2, 13)
+
+
+def test_hook_uninstalled_mid_run_stops_it():
+    """The threads report their chunks as they go; the first chunk after the hook left
+    raises, in the caller, long before the run's 500 chunks of one step are done."""
+    chunks = []
+
+    def progress(seconds):
+        chunks.append(seconds)
+        if len(chunks) == 2:
+            hook.uninstall()
+
+    try:
+        with BatchRollout(2, chunk_bytes=TINY) as pool, pytest.raises(HookError):
+            pool.run(controls=[HELIX, DIVE], duration=10.0, progress=progress)
+    finally:
+        hook.install()
+    assert len(chunks) >= 2 and sum(chunks) < 5.0  # of the 10 s a whole run reports
+
+
+def test_a_refused_block_is_named():
+    model = build_model(load())
+    model.numeric_data[hook.H_NQ] += 1  # a stale block: the check value no longer matches
+    with pytest.raises(HookBlockError, match="check value"):
+        petrel_mj.rollout(model, HELIX, duration=1.0, threads=1)
+
+
+def test_frames_give_a_state_the_same_bits_alone_or_stacked():
+    rng = np.random.default_rng(7)
+    qpos = rng.normal(size=(50, 7))
+    qvel = rng.normal(size=(50, 6))
+    pos, ang, nu = frames.mujoco_free_to_paper(qpos.reshape(5, 10, 7), qvel.reshape(5, 10, 6))
+    assert pos.shape == (5, 10, 3) and ang.shape == (5, 10, 3) and nu.shape == (5, 10, 6)
+    for k in range(50):
+        p1, a1, n1 = frames.mujoco_free_to_paper(qpos[k], qvel[k])
+        assert np.array_equal(np.concatenate([p1, a1, n1]),
+                              np.concatenate([pos.reshape(50, 3)[k], ang.reshape(50, 3)[k],
+                                              nu.reshape(50, 6)[k]]))
+    with pytest.raises(ValueError, match="same leading shape"):
+        frames.mujoco_free_to_paper(qpos[:3], qvel[:4])
+
+
+
+# --------------------------------------------------------------------------- studies
+SIM_STUDY = """\
+name: sim_batch
+design:
+  bladder: {set: [scenarios.glide.controls.dB], values: [-6.0, -3.0]}
+  coefficients.Ya: {values: [4.0, 11.0]}
+  start: {set: [scenarios.glide.u0], values: [0.01, 1000.0]}
+scenarios:
+  glide: {simulate: {controls: {dB: -5, dlp: 0.05}, duration: 60, sample: 0.5}}
+  turn: {trim: {controls: {dB: 7.0, dlp: 0.1, delta_v: 0.7}}}
+metrics:
+  speed: glide.glide_speed
+  pitch: glide.pitch
+  settling: glide.settling_time
+  diameter: turn.turning_diameter
+sampler: {kind: grid}
+"""
+
+
+def _study_csv(tmp_path, name, **kwargs):
+    from petrel_mj.studies.runner import load_study, run_study
+
+    path = tmp_path / "sim_batch.yaml"
+    path.write_text(SIM_STUDY)
+    summary = run_study(load_study(path), output=tmp_path / name / "s.sqlite", report=False,
+                        progress=False, log=lambda _text: None, **kwargs)
+    return summary, (tmp_path / name / "s.csv").read_text()
+
+
+def test_a_study_runs_its_simulations_batched_with_the_numbers_of_one_run_each(tmp_path,
+                                                                              monkeypatch):
+    """Eight designs (each its own vehicle; half start at 1000 m/s and diverge): batched on
+    the serial backend and on two local workers, the CSV is the one that one Simulation per
+    design gives, failures and their words included."""
+    from petrel_mj.studies import backends
+    from petrel_mj.studies import metrics as M
+
+    batched, csv = _study_csv(tmp_path, "serial", backend="serial")
+    assert batched["designs"] == 8 and batched["failed"] == 4
+    assert csv.count("glide: SimulationDiverged: simulation diverged after t = ") == 4
+    _local, local_csv = _study_csv(tmp_path, "local", backend="local", workers=2)
+    assert local_csv == csv
+    monkeypatch.setattr(M, "BATCH_RUNNERS", {})  # one Simulation per design, as before
+    monkeypatch.setattr(backends, "_EVALUATORS", {})
+    _single, single_csv = _study_csv(tmp_path, "single", backend="serial")
+    assert single_csv == csv
