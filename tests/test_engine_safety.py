@@ -433,3 +433,15 @@ def test_warning_handler_is_restored_after_a_step(in_tmp_dir):
         assert len(got) == 1 and "QVEL" in got[0]
     finally:
         mujoco.set_mju_user_warning(previous)
+
+
+def test_a_reset_on_the_very_first_step_is_a_divergence_not_a_missing_hook():
+    """MuJoCo's automatic reset on the first step from t = 0 ends at the same clock time as a
+    good step; before, run() then blamed the hook ("applied 49 times ... needed 50")."""
+    sim = Simulation()
+    sim.reset(nu=(1e12, 0.0, 0.0, 0.0, 0.0, 0.0))
+    with pytest.raises(petrel_mj.SimulationDiverged):
+        sim.run(1.0)
+    sim.reset(nu=(1e12, 0.0, 0.0, 0.0, 0.0, 0.0))
+    with pytest.raises(petrel_mj.SimulationDiverged):
+        sim.step(1)

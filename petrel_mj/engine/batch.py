@@ -68,9 +68,9 @@ from mujoco import rollout as mj_rollout
 from petrel_mj import frames
 from petrel_mj.engine import hook
 from petrel_mj.engine.model import DEFAULT_INTEGRATOR, DEFAULT_TIMESTEP, ModelIndex, build_model
-from petrel_mj.engine.sim import (MAX_STEPS, STATE_COLUMNS, check_data, mujoco_messages,
-                                  place_vehicle, warning_counts)
-from petrel_mj.errors import BatchDiverged, ControlError, SimulationDiverged, StepLimitError
+from petrel_mj.engine.sim import (STATE_COLUMNS, check_data, mujoco_messages, place_vehicle,
+                                  schedule, warning_counts)
+from petrel_mj.errors import BatchDiverged, ControlError, SimulationDiverged
 from petrel_mj.params import CONTROL_NAMES, START_SURGE_SPEED, VehicleParams, control_vector, load
 
 __all__ = ["CHUNK_BYTES", "INITIAL_KEYS", "BatchRollout", "build_vehicle", "default_threads",
@@ -258,24 +258,6 @@ def _start_state(spec, vehicle: _Vehicle, table: np.ndarray, scratch: mujoco.MjD
     return x
 
 
-def _schedule(dt: float, duration: float, sample: float) -> tuple[int, int]:
-    """(steps per sample, samples) with the rules of Simulation.run."""
-    per = sample / dt
-    nper = int(round(per)) if np.isfinite(per) else 0
-    if nper < 1 or abs(per - nper) > 1e-6 * max(1.0, per):
-        raise ValueError(f"sample interval {sample} s must be a whole number of time steps "
-                         f"({dt} s)")
-    if not np.isfinite(duration) or int(round(duration / sample)) < 1:
-        raise ValueError(f"duration {duration} s must cover at least one sample of {sample} s")
-    nsamples = int(round(duration / sample))
-    if nper * nsamples > MAX_STEPS:
-        raise StepLimitError(
-            f"a run of {duration:g} s is {nper * nsamples:.3g} steps of {dt:g} s, beyond the "
-            f"limit of {MAX_STEPS:.0e} steps in one run (petrel_mj.engine.sim.MAX_STEPS); "
-            "shorten the run or lengthen the time step")
-    return nper, nsamples
-
-
 def _buffer(buffers: dict, name: str, shape: tuple) -> np.ndarray:
     """A C-contiguous array of ``shape`` in the storage kept under ``name`` (grown if short)."""
     size = int(np.prod(shape))
@@ -411,7 +393,7 @@ class BatchRollout:
             raise RuntimeError("this BatchRollout is closed")
         vlist = self.vehicles(vehicles, timestep=timestep, integrator=integrator, flags=flags)
         dt = float(vlist[0].model.opt.timestep)
-        nper, nsamples = _schedule(dt, float(duration), float(sample))
+        nper, nsamples = schedule(dt, float(duration), float(sample))
         clist = _control_specs(controls, nsamples)
         ilist = _as_list(initial, (Mapping,), "initial")
         batch = _batch_size(vehicles=vlist, controls=clist, initial=ilist)

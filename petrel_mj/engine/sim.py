@@ -44,7 +44,8 @@ _FINS_OF_CONTROL = {"delta_h": ("elevator_port", "elevator_stbd"),
 #: one core at 170 000 steps/s; 2e6 s simulated at the default time step
 MAX_STEPS = 10**8
 __all__ = ["MAX_STEPS", "MIN_TIMESTEP", "STATE_COLUMNS", "Simulation", "check_data",
-           "mujoco_messages", "place_vehicle", "rollout", "said", "step_count", "warning_counts"]
+           "mujoco_messages", "place_vehicle", "rollout", "said", "schedule", "step_count",
+           "warning_counts"]
 
 
 # --------------------------------------------------------------------------- MuJoCo's messages
@@ -130,6 +131,26 @@ def step_count(nstep) -> int:
 
 
 _WARNING_INDEX = np.array([i for i, _ in _WARNINGS], dtype=int)
+
+
+def schedule(timestep: float, duration: float, sample: float) -> tuple[int, int]:
+    """(steps per sample, number of samples) of a run of ``duration`` s sampled every
+    ``sample`` s, or ValueError (a sample not a whole number of steps, a run shorter than
+    one sample) or StepLimitError (more than :data:`MAX_STEPS`)."""
+    per = sample / timestep
+    nper = int(round(per)) if math.isfinite(per) else 0
+    if nper < 1 or abs(per - nper) > 1e-6 * max(1.0, per):
+        raise ValueError(f"sample interval {sample} s must be a whole number of time steps "
+                         f"({timestep} s)")
+    if not math.isfinite(duration) or int(round(duration / sample)) < 1:
+        raise ValueError(f"duration {duration} s must cover at least one sample of {sample} s")
+    nsamples = int(round(duration / sample))
+    if nper * nsamples > MAX_STEPS:
+        raise StepLimitError(
+            f"a run of {duration:g} s is {nper * nsamples:.3g} steps of {timestep:g} s, beyond "
+            f"the limit of {MAX_STEPS:.0e} steps in one run (petrel_mj.engine.sim.MAX_STEPS); "
+            "shorten the run or lengthen the time step")
+    return nper, nsamples
 
 
 def warning_counts(data: mujoco.MjData) -> np.ndarray:
@@ -254,6 +275,7 @@ class Simulation:
         self._block.before_step("Simulation.step")
         m, d = self.model, self.data
         applied = self._block.applied(d)
+        d.warning.number[:] = 0  # so that any warning of this step is seen, whatever came before
         before = warning_counts(d)
         t_start = d.time
         kind = mujoco.mjtState.mjSTATE_INTEGRATION
@@ -263,7 +285,9 @@ class Simulation:
             mujoco.mj_step(m, d, nstep=nstep)
             # MuJoCo's automatic reset (after a bad state) restarts the clock, zeroes the
             # hook's count and the warnings, then counts the warning that caused it
-            reset = d.time < t_start + (nstep - 0.5) * m.opt.timestep
+            # (a reset on the first step from t = 0 ends at the same time: the warnings tell)
+            reset = (d.time < t_start + (nstep - 0.5) * m.opt.timestep
+                     or (warning_counts(d) != before).any())
             if reset:
                 before = np.zeros_like(before)
             else:
@@ -340,6 +364,7 @@ class Simulation:
         kind = mujoco.mjtState.mjSTATE_INTEGRATION
         start = np.empty_like(self._state)
         mujoco.mj_getState(m, d, start, kind)
+        d.warning.number[:] = 0  # so that any warning of this pass is seen
         applied, before, t_start = self._block.applied(d), warning_counts(d), d.time
         qa, da = self.index.hull_qpos, self.index.hull_dof
         qpos, qvel, times = (np.empty((nsamples + 1, 7)), np.empty((nsamples + 1, 6)),
@@ -352,7 +377,7 @@ class Simulation:
                 if progress is not None:
                     progress(sample)
         steps = nper * nsamples
-        if (self._block.applied(d) - applied < steps or (warning_counts(d) > before).any()
+        if (self._block.applied(d) - applied < steps or (warning_counts(d) != before).any()
                 or d.time < t_start + (steps - 0.5) * m.opt.timestep
                 or not (np.isfinite(qpos).all() and np.isfinite(qvel).all())):
             mujoco.mj_setState(m, d, start, kind)
@@ -370,21 +395,7 @@ class Simulation:
         return self._rows(nper, nsamples, sample, progress)
 
     def _schedule(self, duration: float, sample: float) -> tuple[int, int]:
-        """(steps per sample, number of samples) of a run, or ValueError."""
-        per = sample / self.timestep
-        nper = int(round(per))
-        if nper < 1 or abs(per - nper) > 1e-6 * max(1.0, per):
-            raise ValueError(f"sample interval {sample} s must be a whole number of time steps "
-                             f"({self.timestep} s)")
-        if not math.isfinite(duration) or int(round(duration / sample)) < 1:
-            raise ValueError(f"duration {duration} s must cover at least one sample of {sample} s")
-        nsamples = int(round(duration / sample))
-        if nper * nsamples > MAX_STEPS:
-            raise StepLimitError(
-                f"a run of {duration:g} s is {nper * nsamples:.3g} steps of {self.timestep:g} s, "
-                f"beyond the limit of {MAX_STEPS:.0e} steps in one run "
-                "(petrel_mj.engine.sim.MAX_STEPS); shorten the run or lengthen the time step")
-        return nper, nsamples
+        return schedule(self.timestep, duration, sample)
 
     def _rows(self, nper: int, nsamples: int, sample: float, progress) -> Iterator[np.ndarray]:
         # psi unwrapped as it comes, with the arithmetic of np.unwrap over the whole column
