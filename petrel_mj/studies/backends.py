@@ -34,6 +34,8 @@ from petrel_mj.studies.spec import StudyError
 THREAD_ENV = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
                                 "NUMEXPR_NUM_THREADS", "NUMBA_NUM_THREADS", "VECLIB_MAXIMUM_THREADS")}
 BACKENDS = ("local", "ray", "serial")
+#: times Ray runs a task again after its worker died (system failures only)
+RAY_RETRIES = 3
 #: designs per task in a study with batched scenarios (MuJoCo ``simulate``); else 1
 DESIGN_BATCH = 16
 
@@ -356,7 +358,11 @@ class RayBackend:
                 ray.init(num_cpus=max(1, int(self.workers or os.cpu_count() or 1)), **kwargs)
             self._owns = True
         self.cpus = max(1, int(ray.cluster_resources().get("CPU", 1)))
-        self.remote = ray.remote(num_cpus=1, max_retries=0)(evaluate_many)
+        # a task whose worker process dies (killed, a node lost) is run again elsewhere:
+        # designs are deterministic, so the retry stores the same rows; an exception in
+        # the evaluation itself is not retried (it is the design's result)
+        self.remote = ray.remote(num_cpus=1, max_retries=RAY_RETRIES,
+                                 retry_exceptions=False)(evaluate_many)
         self.payload = payload
         self.payload_ref = ray.put(payload)
 

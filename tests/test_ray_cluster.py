@@ -1,0 +1,106 @@
+"""The Ray backend on a real cluster, started the documented way: `ray start --head` and a
+second node process joining it on this machine, `petrel-mj study ... --backend ray
+--address HOST:PORT`, and one Ray worker killed mid-study: the study completes with the
+rows a serial run gives."""
+import os
+import shutil
+import signal
+import socket
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ray = pytest.importorskip("ray", reason="Ray (the study extra) is not installed")
+RAY = shutil.which("ray") or str(Path(sys.executable).with_name("ray"))
+
+STUDY = """\
+name: cluster
+design:
+  geometry.l_b: {range: [1.2, 1.4], levels: 6}
+scenarios:
+  glide: {simulate: {controls: {dB: 7.0, dlp: 0.1, delta_v: 0.7}, duration: 1500, sample: 1.0}}
+metrics:
+  diameter: glide.turning_diameter
+  speed: glide.glide_speed
+sampler: {kind: grid}
+"""
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _rows(db):
+    con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
+    try:
+        return con.execute("SELECT * FROM designs ORDER BY design_id").fetchall()
+    finally:
+        con.close()
+
+
+def _ray(*args, env, check=True, timeout=180):
+    return subprocess.run([RAY, *args], env=env, capture_output=True, text=True, timeout=timeout,
+                          check=check)
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    if not os.path.exists(RAY):
+        pytest.skip("the ray command is not installed")
+    temp = tmp_path_factory.mktemp("ray")
+    env = {**os.environ, "RAY_TMPDIR": str(temp), "RAY_USAGE_STATS_ENABLED": "0",
+           "PYTHONPATH": os.pathsep.join(filter(None, [str(Path(__file__).resolve().parents[1]),
+                                                       os.environ.get("PYTHONPATH")]))}
+    port = _free_port()
+    address = f"127.0.0.1:{port}"
+    head = _ray("start", "--head", "--node-ip-address=127.0.0.1", f"--port={port}", "--num-cpus=1",
+                "--include-dashboard=false", "--disable-usage-stats", env=env, check=False)
+    if head.returncode != 0:
+        pytest.skip(f"Ray could not start a head node here: {head.stderr.strip()[-300:]}")
+    try:
+        node = _ray("start", f"--address={address}", "--node-ip-address=127.0.0.1", "--num-cpus=1",
+                    env=env, check=False)
+        if node.returncode != 0:
+            pytest.skip(f"a second Ray node could not join: {node.stderr.strip()[-300:]}")
+        yield address, env
+    finally:
+        _ray("stop", "--force", env=env, check=False)
+
+
+def test_a_study_survives_a_killed_worker_on_a_two_node_cluster(cluster, tmp_path):
+    address, env = cluster
+    ray_nodes = subprocess.run(
+        [sys.executable, "-c", f"import ray; ray.init(address={address!r}, logging_level='ERROR');"
+                               "print(sum(1 for n in ray.nodes() if n['Alive']))"],
+        env=env, capture_output=True, text=True, timeout=120)
+    assert ray_nodes.stdout.strip().splitlines()[-1] == "2", ray_nodes.stderr
+    study = tmp_path / "cluster.yaml"
+    study.write_text(STUDY)
+    serial = tmp_path / "serial.sqlite"
+    cmd = [sys.executable, "-m", "petrel_mj.cli", "study", str(study), "--no-report", "--no-progress"]
+    assert subprocess.run(cmd + ["--backend", "serial", "--output", str(serial)], env=env,
+                          capture_output=True, text=True, timeout=600).returncode == 0
+    db = tmp_path / "ray.sqlite"
+    run = subprocess.Popen(cmd + ["--backend", "ray", "--address", address, "--output", str(db)],
+                           env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # kill one worker process of the cluster while it evaluates designs
+    killed = None
+    deadline = time.time() + 240
+    while killed is None and time.time() < deadline and run.poll() is None:
+        ps = subprocess.run(["pgrep", "-f", "ray::evaluate_many"], capture_output=True, text=True)
+        pids = [int(p) for p in ps.stdout.split()]
+        if pids:
+            killed = pids[0]
+            os.kill(killed, signal.SIGKILL)
+        else:
+            time.sleep(0.2)
+    out, err = run.communicate(timeout=600)
+    assert killed is not None, "no Ray worker was seen evaluating designs"
+    assert run.returncode == 0, err
+    assert _rows(db) == _rows(serial) and len(_rows(db)) == 6
