@@ -20,7 +20,7 @@
   <!-- the hook keeps 22 values per MjData in userdata[0:22]: its added-mass mark and count -->
   <size nuserdata="22"/>
 
-  <option timestep="0.02" integrator="implicitfast" gravity="0 0 -9.81">
+  <option timestep="0.1" integrator="implicitfast" gravity="0 0 -9.81">
     <!-- no geometry of the vehicle or its scene collides: contact detection is skipped -->
     <flag contact="disable"/>
   </option>

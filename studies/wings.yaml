@@ -22,6 +22,7 @@ scenarios:
       controls: {n: 13.333333333333334, delta_h: 0.1}    # 800 rev/min
       duration: 100.0
       sample: 0.2
+      timestep: 0.02                                     # a transient: docs/integrators.md
       u0: 0.01
       engine: mujoco
       settle_band: 0.02

@@ -176,7 +176,7 @@ def test_divergence_on_the_very_first_step_is_caught():
     probe step still tells it."""
     with pytest.raises(BatchDiverged) as info:
         petrel_mj.rollout(controls=HELIX, initial=[{}, {"nu": (1e12, 0, 0, 0, 0, 0)}],
-                          duration=0.02, sample=0.02, threads=1)
+                          duration=0.02, sample=0.02, timestep=0.02, threads=1)
     assert list(info.value.failures) == [1] and "mjWARN_BADQVEL" in str(info.value)
     assert "after t = 0.0000 s" in str(info.value)
     assert np.isfinite(info.value.rows[0]).all() and np.isnan(info.value.rows[1, 1]).all()

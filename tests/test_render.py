@@ -170,7 +170,7 @@ def test_decorations_are_drawn():
         assert full.drawn["snow"] > 30 and no_snow.drawn["snow"] == 0  # particles in view
         assert (np.abs(a.astype(int) - b).max(axis=-1) > 16).sum() >= 10, "no snow visible"
         for _ in range(20):  # 80 s of helix, one frame every 4 s builds the trail
-            sim.step(200)
+            sim.step(int(round(4.0 / sim.timestep)))
             a = full.render(sim.data)
         c = no_trail.render(sim.data)
         assert len(full._trail) > 10

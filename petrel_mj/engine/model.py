@@ -38,7 +38,7 @@ INTEGRATORS = {"euler": mujoco.mjtIntegrator.mjINT_EULER,
 _MJCF_INTEGRATOR = {mujoco.mjtIntegrator.mjINT_EULER: "Euler", mujoco.mjtIntegrator.mjINT_RK4: "RK4",
                     mujoco.mjtIntegrator.mjINT_IMPLICIT: "implicit",
                     mujoco.mjtIntegrator.mjINT_IMPLICITFAST: "implicitfast"}  # option/integrator
-DEFAULT_TIMESTEP = 0.02
+DEFAULT_TIMESTEP = 0.1  # s: docs/integrators.md (implicitfast with the implicit damping)
 DEFAULT_INTEGRATOR = "implicitfast"
 #: s: the smallest time step a PETREL model is built with. The stiffest dynamics (servos at
 #: 30 rad/s) need nothing below 1e-3 s; a smaller step only piles up steps (1e-300 s

@@ -18,6 +18,10 @@ from petrel_mj.params import load
 from petrel_mj.tasks.controllers import baseline_for, run_episode
 
 DPI = 110
+#: s: the time step of the transient figures (Fig. 4's pitch responses): the default
+#: step (0.1 s) is chosen for steady runs and gives first-order transients, about two
+#: points more overshoot here (docs/integrators.md)
+TRANSIENT_TIMESTEP = 0.02
 
 
 def _plt():
@@ -88,7 +92,8 @@ def fig4_pitch(directory, scale=1.0, params=None):
         params = base.with_overrides({"coefficients.Ya": ya})
         for dh, color in ((0.05, "C0"), (0.1, "C1"), (0.2, "C2")):
             controls = {"n": paper.setting("thrust_rpm"), "delta_h": dh}
-            rows = simulate(params, controls, duration, sample=0.2, u0=paper.setting("pitch_step_u0"))
+            rows = simulate(params, controls, duration, sample=0.2, u0=paper.setting("pitch_step_u0"),
+                            timestep=TRANSIENT_TIMESTEP)
             theta = rows[:, 5]
             key = f"{'wings' if wings else 'no_wings'}_dh{dh:g}"
             out[key] = {"final_pitch_deg": math.degrees(theta[-1]),
