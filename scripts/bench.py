@@ -102,7 +102,7 @@ def main():
     repeats = 3 if args.quick else 9
 
     from bench_rollout import rollout_steps_per_s, study_sim_designs_per_min
-    from bench_video import render_fps, video_fps_end_to_end
+    from bench_video import render_fps_interleaved, video_fps_end_to_end
 
     machine = {"mujoco": mujoco.__version__, "numpy": np.__version__,
                "python": platform.python_version(),
@@ -124,11 +124,14 @@ def main():
         f"({h['reference_wall'] / h['wall']:.1f}x), position error {100 * h['error']:.4f} % "
         "of the path")
 
-    one, two = rollout_steps_per_s(1), rollout_steps_per_s(2)
+    rounds = [(rollout_steps_per_s(1), rollout_steps_per_s(2)) for _ in range(3 if args.quick else 5)]
+    one = statistics.median(r[0] for r in rounds)  # interleaved rounds, medians
+    two = statistics.median(r[1] for r in rounds)
     out.update(rollout_steps_per_s_1thread=one, rollout_steps_per_s_2threads=two)
     say(f"\nbatched rollout: {one:,.0f} steps/s on 1 thread, {two:,.0f} on 2 ({two / one:.2f}x)")
 
-    decorated, default = render_fps(True), render_fps(False)
+    rendered = render_fps_interleaved(repeats=3)  # the two scenes frame by frame alternately
+    decorated, default = rendered["decorated"], rendered["plain"]
     video = video_fps_end_to_end()
     out.update(render_fps_decorated_640x480=decorated, render_fps_default_640x480=default,
                video_fps_end_to_end=video)

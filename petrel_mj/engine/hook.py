@@ -28,7 +28,7 @@ What the hook does, at MuJoCo's passive stage (MuJoCo body frame x fwd, y port, 
    matrix: the added mass is exact, not a force lagged by one step
    (``docs/added_mass.md#mass-matrix``).
 3. the hook leaves a mark in the MjData's ``userdata`` (from the block's ``H_UDATA``):
-   the 21 augmented entries of M. A re-evaluation that skips the position stage
+   the augmented diagonal of the hull's block of M. A re-evaluation that skips the position stage
    (``mj_forwardSkip`` from the velocity stage, as ``mjd_transitionFD`` does) finds M
    still equal to the mark and adds nothing twice; a freshly built M cannot equal it, as
    the mark exceeds the rigid-body M by the added mass. Beside the mark, ``userdata``
@@ -651,11 +651,12 @@ def _augment_mass_matrix(block, A, extra, r00, r01, r02, r10, r11, r12, r20, r21
     """Add T^T M_A T to the hull's block of ``M`` unless it is there already; returns True
     if the caller must refactor the whole matrix (``mj_factorM``).
 
-    The mark: after adding, the 21 augmented entries are copied to ``userdata`` (per MjData).
-    If ``M`` still holds exactly those values, the position stage did not run since (a
-    re-evaluation from the velocity stage, ``mj_forwardSkip``), and M and its factor are
-    already augmented: nothing is added twice. A freshly computed M cannot equal the mark,
-    because the mark exceeds a rigid-body M by the added mass (positive on the diagonal).
+    The mark: after adding, the 6 augmented diagonal entries are copied to ``userdata``
+    (per MjData, at their places among the block's 21). If ``M`` still holds exactly those
+    values, the position stage did not run since (a re-evaluation from the velocity stage,
+    ``mj_forwardSkip``), and M and its factor are already augmented: nothing is added twice.
+    A freshly computed M cannot equal the mark, because on the diagonal the mark exceeds a
+    rigid-body M by the added mass, which is strictly positive there.
 
     The factor: if the hull's dofs are the root of their tree (no parent dof), MuJoCo's
     L^T D L factorization eliminates them last, so adding to their block changes only
@@ -668,7 +669,8 @@ def _augment_mass_matrix(block, A, extra, r00, r01, r02, r10, r11, r12, r20, r21
         idx[k] = int(block[H_MIDX + k])
     mark = int(block[H_UDATA])
     same = True
-    for k in range(MARK_SIZE):
+    for i in range(6):  # the diagonal: there the added mass is strictly positive
+        k = i * (i + 3) // 2
         same &= M[idx[k]] == userdata[mark + k]
     if same:
         return False
@@ -697,8 +699,8 @@ def _augment_mass_matrix(block, A, extra, r00, r01, r02, r10, r11, r12, r20, r21
     for i in range(6):
         for j in range(i + 1):
             M[idx[k]] += S[6 * i + j]
-            userdata[mark + k] = M[idx[k]]
             k += 1
+        userdata[mark + k - 1] = M[idx[k - 1]]  # the mark: the augmented diagonal
     if block[H_ROOT] == 0.0:
         return True
     # the hull block of the factor: unit lower L and diagonal D (qLD holds D on its diagonal)
