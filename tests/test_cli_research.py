@@ -271,3 +271,15 @@ def test_the_overlay_shows_the_state_and_the_controls():
     assert lines["t"] == "10.0 s" and lines["depth"] == f"{-state[2]:.2f} m"
     assert lines["dB, dlp"] == "7 N, 0.1 m" and lines["delta_r, n"] == "0 deg, 480 rev/min"
     assert lines["delta_h, delta_v"] == f"0 deg, {np.degrees(0.5):.3g} deg"
+
+
+def test_the_top_camera_shows_the_vehicle():
+    """Before: `--camera top` showed only the checker floor."""
+    from petrel_mj import Simulation
+
+    sim = Simulation()
+    sim.reset({"dB": 7, "dlp": 0.1, "delta_v": 0.7})
+    sim.run(100.0)
+    image = sim.render(320, 240, "top").astype(int)
+    hull = (image[..., 0] > 150) & (image[..., 1] > 150) & (image[..., 2] < 90)  # yellow
+    assert hull.sum() > 150, hull.sum()
