@@ -5,7 +5,7 @@ one and on two threads, and designs per minute of a simulation-based study.
     python scripts/bench_rollout.py [--rounds N] [--members B] [--seconds S] [--no-study]
 
 ``rollout_steps_per_s(threads)`` times one batch end to end (models built, start states,
-rollout, paper-frame rows): ``members`` runs of ``seconds`` s at the default 0.02 s step,
+rollout, paper-frame rows): ``members`` runs of ``seconds`` s at the default step,
 each with its own controls. ``bare_rollout_steps_per_s(threads)`` times plain
 ``mujoco.rollout`` on the same batch (no project code: the machine's own ceiling for the
 threads at this moment). ``study_sim_designs_per_min()`` runs a study of 600 s glides from
@@ -38,7 +38,7 @@ from petrel_mj.engine import hook  # noqa: E402
 from petrel_mj.engine.model import DEFAULT_TIMESTEP, build_model  # noqa: E402
 
 MEMBERS = 64
-SECONDS = 120.0
+SECONDS = 300.0  # s per member: 3000 steps at the default 0.1 s, so stepping, not set-up, is timed
 
 
 def batch_controls(members: int = MEMBERS, seed: int = 0) -> list[dict]:
