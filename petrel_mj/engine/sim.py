@@ -41,7 +41,7 @@ _JOINT_OF_CONTROL = {"dlp": "pitch_shift", "delta_r": "roll"}
 _FINS_OF_CONTROL = {"delta_h": ("elevator_port", "elevator_stbd"),
                     "delta_v": ("rudder_top", "rudder_bottom")}
 #: the most MuJoCo steps one call (Simulation.step, run, stream) takes: about 10 minutes of
-#: one core at 170 000 steps/s; 2e6 s simulated at the default time step
+#: one core at 170 000 steps/s; 1e7 s simulated at the default time step (0.1 s)
 MAX_STEPS = 10**8
 __all__ = ["MAX_STEPS", "MIN_TIMESTEP", "STATE_COLUMNS", "Simulation", "check_data",
            "mujoco_messages", "place_vehicle", "rollout", "said", "schedule", "step_count",
