@@ -15,7 +15,7 @@ from dm_control.rl import control
 from petrel_mj.hydro.forces import flow_angles
 from petrel_mj import frames
 from petrel_mj.engine import hook
-from petrel_mj.engine.render import Renderer
+from petrel_mj.engine.render import renderer_for
 from petrel_mj.errors import SimulationDiverged
 from petrel_mj.engine.sim import mujoco_messages, place_vehicle, said, step_count
 from petrel_mj.engine.model import FIN_JOINTS, ModelIndex, build_model
@@ -60,12 +60,10 @@ class Physics(mujoco.Physics):
                                   scene_option=scene_option,
                                   render_flag_overrides=render_flag_overrides,
                                   scene_callback=scene_callback)
-        renderer = getattr(self, "_petrel_renderer", None)
-        if renderer is None or (renderer.width, renderer.height) != (width, height):
-            if renderer is not None:
-                renderer.close()
-            renderer = self._petrel_renderer = Renderer(self.model.ptr, width, height)
-        return renderer.render(self.data.ptr, "chase" if camera_id in (-1, None) else camera_id)
+        self._petrel_renderer = renderer_for(getattr(self, "_petrel_renderer", None),
+                                             self.model.ptr, width, height)
+        return self._petrel_renderer.render(self.data.ptr,
+                                            "chase" if camera_id in (-1, None) else camera_id)
 
     # -- stepping --------------------------------------------------------------------
     def reset(self, keyframe_id=None):

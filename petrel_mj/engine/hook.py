@@ -234,16 +234,6 @@ def block_check(block) -> float:
 
 # --------------------------------------------------------------------------- raw memory
 @intrinsic
-def _int_to_voidptr(typingctx, src):
-    sig = types.voidptr(types.int64)
-
-    def codegen(context, builder, signature, args):
-        return builder.inttoptr(args[0], cgutils.voidptr_t)
-
-    return sig, codegen
-
-
-@intrinsic
 def _voidptr_to_int(typingctx, src):
     sig = types.int64(types.voidptr)
 

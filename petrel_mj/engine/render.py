@@ -189,6 +189,17 @@ def _perpendicular(v):
     return p / np.linalg.norm(p)
 
 
+def renderer_for(current: "Renderer | None", model: mujoco.MjModel, width: int,
+                 height: int) -> "Renderer":
+    """``current`` if it renders ``width`` x ``height``, else a new Renderer of that size
+    (``current`` closed): for objects that keep one renderer across calls."""
+    if current is not None and (current.width, current.height) == (width, height):
+        return current
+    if current is not None:
+        current.close()
+    return Renderer(model, width, height)
+
+
 class Renderer:
     """Offscreen renderer with the underwater decorations.
 

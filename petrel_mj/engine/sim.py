@@ -28,7 +28,7 @@ from mujoco import rollout as mj_rollout
 from petrel_mj import frames
 
 from petrel_mj.engine import hook
-from petrel_mj.engine.render import Renderer
+from petrel_mj.engine.render import renderer_for
 from petrel_mj.errors import SimulationDiverged, StepLimitError
 from petrel_mj.engine.model import (DEFAULT_INTEGRATOR, DEFAULT_TIMESTEP, MIN_TIMESTEP,
                                     ModelIndex, build_model)
@@ -321,12 +321,8 @@ class Simulation:
         """The vehicle now, as an (height, width, 3) uint8 image of the underwater scene that
         ``petrel-mj video`` renders (fog, marine snow, the trail since the last reset).
         ``camera``: a camera of the model ("chase", "side", "top") or its id."""
-        renderer = self._renderer
-        if renderer is None or (renderer.width, renderer.height) != (width, height):
-            if renderer is not None:
-                renderer.close()
-            renderer = self._renderer = Renderer(self.model, width, height)
-        return renderer.render(self.data, camera)
+        self._renderer = renderer_for(self._renderer, self.model, width, height)
+        return self._renderer.render(self.data, camera)
 
     def paper_state(self) -> np.ndarray:
         """(t, xi, eta, zeta, phi, theta, psi, u, v, w, p, q, r) of the hull, paper frames."""
