@@ -52,3 +52,8 @@ class HookBlockError(HookError):
 class StepLimitError(PetrelError, ValueError):
     """A time step below the floor or a step count beyond the limit of one call
     (:data:`petrel_mj.engine.model.MIN_TIMESTEP`, :data:`petrel_mj.engine.sim.MAX_STEPS`)."""
+
+
+class EnvironmentInputError(PetrelError, ValueError):
+    """An environment (file, option or ocean-data table) is malformed; the message names the
+    file, key or value at fault."""

@@ -88,6 +88,39 @@ _SCHEMA: dict[str, dict[str, tuple[str, str, str, tuple[float, float]]]] = {
     "replay": {
         "yaw_gravity_sign": ("-", "scalar", "sign", (1.0, 1.0)),
     },
+    # the pressure hull as the free surface and the seawater see it (petrel_mj.environment)
+    "hull": {
+        "radius": ("m", "scalar", "positive", _LENGTH),
+        "length": ("m", "scalar", "positive", _LENGTH),
+        "compressibility": ("1/Pa", "scalar", "nonnegative", (0.0, 1e-6)),
+        "thermal_expansion": ("1/K", "scalar", "any", (0.0, 1e-2)),
+        "reference_temperature": ("degC", "scalar", "any", (0.0, 100.0)),
+    },
+    # actuator rate limits, efficiencies and the hotel load (petrel_mj.engine.energy)
+    "power": {
+        "pump_rate": ("cc/s", "scalar", "positive", (1e-6, 1e6)),
+        "pump_efficiency": ("-", "scalar", "positive", (1e-3, 1.0)),
+        "pitch_speed": ("m/s", "scalar", "positive", (1e-6, 1e3)),
+        "roll_speed": ("rad/s", "scalar", "positive", (1e-6, 1e3)),
+        "motor_efficiency": ("-", "scalar", "positive", (1e-3, 1.0)),
+        "propeller_efficiency": ("-", "scalar", "positive", (1e-3, 1.0)),
+        "hotel": ("W", "scalar", "nonnegative", (0.0, 1e6)),
+    },
+    # the navigation sensors of the tasks' sensors="realistic" (petrel_mj.tasks.sensors)
+    "sensors": {
+        "depth_noise": ("m", "scalar", "nonnegative", (0.0, 1e3)),
+        "depth_bias": ("m", "scalar", "any", (0.0, 1e3)),
+        "depth_rate": ("Hz", "scalar", "positive", (1e-6, 1e3)),
+        "attitude_noise": ("rad", "scalar", "nonnegative", (0.0, 1.0)),
+        "heading_bias": ("rad", "scalar", "any", (0.0, 3.2)),
+        "ahrs_rate": ("Hz", "scalar", "positive", (1e-6, 1e3)),
+        "dvl_noise": ("m/s", "scalar", "nonnegative", (0.0, 10.0)),
+        "dvl_bias": ("m/s", "scalar", "any", (0.0, 10.0)),
+        "dvl_range": ("m", "scalar", "positive", (1e-3, 1e4)),
+        "dvl_rate": ("Hz", "scalar", "positive", (1e-6, 1e3)),
+        "gps_noise": ("m", "scalar", "nonnegative", (0.0, 1e4)),
+        "gps_rate": ("Hz", "scalar", "positive", (1e-6, 1e3)),
+    },
     "servos": {
         "pitch_kp": ("N/m", "scalar", "positive", _GAIN),
         "roll_kp": ("N*m/rad", "scalar", "positive", _GAIN),
@@ -151,6 +184,9 @@ class VehicleParams:
     coefficients: Mapping[str, float]
     control_ranges: Mapping[str, tuple[float, float]]
     servos: Mapping[str, float]
+    hull: Mapping[str, float] = dataclasses.field(default_factory=dict)  # section "hull"
+    power: Mapping[str, float] = dataclasses.field(default_factory=dict)  # section "power"
+    sensors: Mapping[str, float] = dataclasses.field(default_factory=dict)  # section "sensors"
     yaw_gravity_sign: float = 1.0  # replay switch: +1 physical, -1 the paper's Fig. 5
     source: str = "<dict>"
     raw: Mapping[str, Any] = dataclasses.field(default=None, repr=False, compare=False)
@@ -314,6 +350,9 @@ def from_dict(raw: Mapping[str, Any], source: str = "<dict>") -> VehicleParams:
         coefficients=dict(values["coefficients"]),
         control_ranges=dict(ctl),
         servos=dict(values["servos"]),
+        hull=dict(values["hull"]),
+        power=dict(values["power"]),
+        sensors=dict(values["sensors"]),
         yaw_gravity_sign=values["replay"]["yaw_gravity_sign"],
         source=source,
         raw=copy.deepcopy(dict(raw)),

@@ -20,7 +20,9 @@ from scipy.integrate import solve_ivp
 
 from petrel_mj import frames
 from petrel_mj.errors import PetrelError
-from petrel_mj.hydro.forces import hydro_wrench, munk_wrench
+from petrel_mj.environment import STILL, Environment
+from petrel_mj.hydro.environment import E_FLAGS, ENV_CURRENT, current_terms, ocean_wrench
+from petrel_mj.hydro.forces import munk_wrench
 from petrel_mj.params import (CONTROL_NAMES, START_SURGE_SPEED, VehicleParams, control_vector, load,
                               mass_properties)
 
@@ -54,10 +56,18 @@ class ReferenceModel:
         check: validate the controls against Table I (solvers switch it off).
         viscous, propeller, hydrostatic: switch the force terms (for tests); hydrostatic
             switches weight, buoyancy (B = m g, a neutral hull) and the bladder together.
+        environment: the water (:class:`~petrel_mj.environment.Environment`; default the
+            paper's still water). With a current, the hydrodynamic terms see the velocity
+            relative to the water, and the added mass acts on the relative acceleration:
+            (M_RB + M_A) nu' = F(nu_r) - C_RB(nu) nu - M_A ((omega x c_b, 0) - (a_b, 0)), with
+            c_b the current and a_b its rate of change along the path, in body axes; the
+            Froude-Krylov force of accelerating water is in F
+            (:func:`petrel_mj.hydro.environment.ocean_wrench`).
     """
 
     def __init__(self, params: VehicleParams | None = None, controls: Mapping | None = None, *,
-                 munk=False, viscous=True, propeller=True, hydrostatic=True, check=True):
+                 munk=False, viscous=True, propeller=True, hydrostatic=True, check=True,
+                 environment: Environment | None = None):
         self.params = params if params is not None else load()
         if check:
             self.controls = control_vector(controls or {}, self.params)
@@ -77,23 +87,35 @@ class ReferenceModel:
         self._c = self.params.hydro_vector()
         self.weight = self.m * self.params.g
         self.buoyancy = self.weight  # neutral hull; the bladder adds dB
+        self.environment = environment if environment is not None else STILL
+        self._env = self.environment.pack(self.params)
+        self._env_sizes = tuple(int(x) for x in self.environment.sizes(self.params))
+        self._env_flags = int(self._env[E_FLAGS])
 
-    def wrench(self, angles, nu):
-        """External wrench about the CB (paper body frame): hydro, bladder, weight, buoyancy."""
+    def wrench(self, angles, nu, eta=0.0, water_acceleration=(0.0, 0.0, 0.0)):
+        """External wrench about the CB (paper body frame): hydro, bladder, weight, buoyancy.
+
+        ``nu``: the velocity relative to the water; ``eta``: the CB's height (m);
+        ``water_acceleration``: the water's acceleration in body axes (m/s^2).
+        Returns (wrench, scale): scale multiplies the added mass here (density, surface).
+        """
         phi, theta, psi = angles
         R = frames.cardan_matrix(phi, theta, psi)
         up = R[1, :]  # earth's eta axis in body coordinates: R^T e_eta
         ctl = self.controls
-        w = np.array(hydro_wrench(nu[0], nu[1], nu[2], nu[3], nu[4], nu[5], up[0], up[1], up[2],
-                                  ctl["dB"], ctl["n"], ctl["delta_h"], ctl["delta_v"],
-                                  ctl["delta_r"], self.buoyancy, self._c, *self.flags))
+        am = water_acceleration
+        out = ocean_wrench(nu[0], nu[1], nu[2], nu[3], nu[4], nu[5], up[0], up[1], up[2],
+                           float(eta), am[0], am[1], am[2], ctl["dB"], ctl["n"],
+                           ctl["delta_h"], ctl["delta_v"], ctl["delta_r"], self.buoyancy,
+                           self._c, self._env, self._env_sizes, *self.flags)
+        w, scale = np.array(out[:6]), out[6]
         if self.flags[2]:
             f_g = -self.weight * up
             w[:3] += f_g
             w[3:] += np.cross(self.r_g, f_g)
         if self.munk:
-            w += munk_wrench(np.ascontiguousarray(nu), self.added_mass)
-        return w
+            w += munk_wrench(np.ascontiguousarray(nu), scale * self.added_mass)
+        return w, scale
 
     def rigid_body_bias(self, nu):
         """Coriolis and centripetal terms of a rigid body about the CB with its CG at R_G."""
@@ -109,7 +131,27 @@ class ReferenceModel:
         R = frames.cardan_matrix(*angles)
         pos_dot = R @ nu[:3]
         ang_dot = frames.cardan_rates(angles[0], angles[1], nu[3], nu[4], nu[5])
-        nu_dot = self._inverse @ (self.wrench(angles, nu) - self.rigid_body_bias(nu))
+        if self._env_flags == 0:
+            w, _scale = self.wrench(angles, nu)
+            nu_dot = self._inverse @ (w - self.rigid_body_bias(nu))
+            return np.concatenate([pos_dot, ang_dot, nu_dot])
+        nu_r = np.array(nu, dtype=float)
+        inertial = np.zeros(6)  # M_A ((omega x c_b, 0) - (a_b, 0)), before the scale
+        am = np.zeros(3)
+        if self._env_flags & ENV_CURRENT:
+            k = current_terms(self._env, *self._env_sizes[:4], float(t), y[0], y[1], y[2],
+                              pos_dot[0], pos_dot[1], pos_dot[2])
+            c_b = R.T @ np.array(k[0:3])
+            a_b = R.T @ np.array(k[3:6])
+            am = R.T @ np.array(k[6:9])
+            nu_r[:3] -= c_b
+            inertial[:3] = np.cross(nu[3:], c_b) - a_b
+        w, scale = self.wrench(angles, nu_r, y[1], am)
+        rhs = w - self.rigid_body_bias(nu) - scale * (self.added_mass @ inertial)
+        if scale == 1.0:
+            nu_dot = self._inverse @ rhs
+        else:
+            nu_dot = np.linalg.solve(self.mass_matrix + (scale - 1.0) * self.added_mass, rhs)
         return np.concatenate([pos_dot, ang_dot, nu_dot])
 
     def kinetic_energy(self, nu):

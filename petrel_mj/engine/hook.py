@@ -95,8 +95,11 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from petrel_mj.errors import HookBlockError, HookError
-from petrel_mj.hydro.forces import hydro_wrench
+from petrel_mj.hydro import environment as henv
+from petrel_mj.hydro.environment import (E_FLAGS, ENV_CURRENT, current_terms, ocean_wrench,
+                                         section_size)
 from petrel_mj.hydro.layout import KP, L, MQ, NR, RHO, S, X0, YA, ZB
+from petrel_mj.hydro.layout import SIZE as HYDRO_SIZE
 
 MAGIC = 73758233.0  # first value of a PETREL hook block ("PETREL" on a phone keypad)
 BLOCK_NAME = "petrel_hook"
@@ -121,7 +124,11 @@ H_NQ, H_NV, H_NU, H_NM, H_NC = 11, 12, 13, 14, 15  # the sizes of the model it w
 H_UDATA = 16  # address in d.userdata of the hook's USERDATA_SIZE values per MjData
 H_ROOT = 17  # 1 if the hull's dofs have no parent dof (its 6x6 block is refactored alone)
 H_MIDX = 18  # 21 indices into d.M (and d.qLD): lower triangle of the hull's 6x6 block
-H_LAYOUT_END = H_MIDX + 21
+H_NA = H_MIDX + 21  # the model's na it was packed for
+H_ACT_DB = H_NA + 1  # 1 + the act address of the bladder's dynamics, or 0: dB is ctrl[H_CTRL_DB]
+H_ENV = H_ACT_DB + 1  # where the environment section (petrel_mj.hydro.environment) starts
+H_ENV_SIZES = H_ENV + 1  # its table sizes nt, nz, ny, nx, nw (5 values)
+H_LAYOUT_END = H_ENV_SIZES + 5
 H_CHECK = H_LAYOUT_END  # block_check() of the layout fields
 H_STATUS = H_CHECK + 1  # written by the hook on a refusal: the UNFIT_* bits (0 as packed)
 H_FLAGS = H_STATUS + 1
@@ -129,6 +136,7 @@ H_DB_RANGE, H_N_RANGE = H_FLAGS + 1, H_FLAGS + 3  # (low, high) each
 H_BUOYANCY = H_FLAGS + 5  # N, total model weight
 H_MA = H_BUOYANCY + 1  # 36 values: M_A in MuJoCo body axes, row-major
 H_HYDRO = H_MA + 36  # the hydro.layout vector
+H_MIN = H_HYDRO + HYDRO_SIZE + henv.E_HEAD  # the shortest block: the environment's header only
 # what the hook keeps in each MjData's userdata, from the block's H_UDATA on
 MARK_SIZE = 21  # the added-mass mark: the hull's 21 entries of M as the hook left them
 U_APPLIED = MARK_SIZE  # how many times the hook applied the block to this MjData
@@ -159,7 +167,9 @@ assert len(LAYOUT_FIELDS) * 2.0 ** 31 * 2.0 ** 16 < 2.0 ** 53
 UNFIT_NQ, UNFIT_NV, UNFIT_NU, UNFIT_NM = 1, 2, 4, 8
 UNFIT_HULL, UNFIT_FIN, UNFIT_CTRL, UNFIT_MIDX, UNFIT_USERDATA = 16, 32, 64, 128, 256
 UNFIT_NC = 512
+UNFIT_NA, UNFIT_ENV = 4096, 8192
 UNFIT_NAMES = {UNFIT_NQ: "nq", UNFIT_NV: "nv", UNFIT_NU: "nu", UNFIT_NM: "nM", UNFIT_NC: "nC",
+               UNFIT_NA: "na", UNFIT_ENV: "environment section",
                UNFIT_HULL: "hull qpos/dof address", UNFIT_FIN: "fin qpos address",
                UNFIT_CTRL: "control index", UNFIT_MIDX: "mass-matrix index",
                UNFIT_USERDATA: "userdata address"}
@@ -170,9 +180,29 @@ BAD_CHECK = 2048  # the check value does not match the layout fields
 
 def pack_block(*, flags, hull_qpos, hull_dof, fin_qpos, roll_qpos, ctrl_db, ctrl_n, db_range,
                n_range, buoyancy, nq, nv, nu, nM, nC, m_index, added_mass_mj, hydro_vector,
-               hull_is_root, userdata_address=0) -> np.ndarray:
-    """The numeric block a PETREL model carries for the hook (layout above)."""
-    block = np.zeros(H_HYDRO + len(hydro_vector))
+               hull_is_root, userdata_address=0, na=0, act_db=None, environment=None,
+               environment_sizes=(0, 0, 0, 0, 0)) -> np.ndarray:
+    """The numeric block a PETREL model carries for the hook (layout above).
+
+    ``act_db``: the act address of the bladder's rate-limited dynamics (None: the bladder
+    follows ctrl at once). ``environment``: the packed section of
+    :mod:`petrel_mj.hydro.environment` with its table ``environment_sizes`` (None: still
+    water, the header only)."""
+    if environment is None:
+        environment = np.zeros(henv.E_HEAD)
+        environment_sizes = (0, 0, 0, 0, 0)
+    environment = np.asarray(environment, dtype=np.float64)
+    if environment.size != section_size(*environment_sizes):
+        raise ValueError(f"petrel_mj.engine.hook: an environment section of "
+                         f"{environment.size} values does not have the sizes "
+                         f"{tuple(environment_sizes)}")
+    start = H_HYDRO + len(hydro_vector)
+    block = np.zeros(start + environment.size)
+    block[start:] = environment
+    block[H_ENV] = start
+    block[H_ENV_SIZES:H_ENV_SIZES + 5] = environment_sizes
+    block[H_NA] = na
+    block[H_ACT_DB] = 0 if act_db is None else act_db + 1
     block[H_MAGIC] = MAGIC
     block[H_SIZE] = block.size
     block[H_FLAGS] = flags
@@ -188,7 +218,7 @@ def pack_block(*, flags, hull_qpos, hull_dof, fin_qpos, roll_qpos, ctrl_db, ctrl
     block[H_ROOT] = 1.0 if hull_is_root else 0.0
     block[H_MIDX:H_MIDX + 21] = m_index
     block[H_MA:H_MA + 36] = np.asarray(added_mass_mj, float).reshape(36)
-    block[H_HYDRO:] = hydro_vector
+    block[H_HYDRO:start] = hydro_vector
     block[H_CHECK] = block_check(block)
     if block[H_CHECK] < 0:
         raise ValueError("petrel_mj.engine.hook: a layout field of the block is not a whole "
@@ -221,13 +251,13 @@ def block_check(block) -> float:
     native hook, having compared those sizes with the stepped model's, need not test each
     index again at every call."""
     block = np.asarray(block, dtype=np.float64)
-    if block.size < H_HYDRO:
+    if block.size < H_MIN:
         return -1.0
     layout = block[:H_LAYOUT_END]
     if not (np.all((layout >= 0) & (layout < 2.0 ** 31)) and np.all(layout == np.floor(layout))):
         return -1.0
     recorded = [int(block[k]) for k in (H_NQ, H_NV, H_NU, H_NM, H_NC)]
-    if unfit_code(block, *recorded, 2 ** 62) != 0:
+    if unfit_code(block, *recorded, 2 ** 62, int(block[H_NA])) != 0:
         return -1.0
     return float(_weighted_sum(block))
 
@@ -306,6 +336,7 @@ _scratch9 = _stack_array(9, ir.DoubleType(), types.float64)
 _scratch9b = _stack_array(9, ir.DoubleType(), types.float64)
 _scratch36 = _stack_array(36, ir.DoubleType(), types.float64)
 _scratch36b = _stack_array(36, ir.DoubleType(), types.float64)
+_scratch36c = _stack_array(36, ir.DoubleType(), types.float64)
 _scratch_index = _stack_array(21, ir.IntType(64), types.int64)
 
 
@@ -395,10 +426,13 @@ def size_of(struct_name: str) -> int:
 
 # what the hook reads: mjData / mjModel arrays (with the count that sizes each) and counts
 DATA_ARRAYS = {"qpos": "nq", "qvel": "nv", "ctrl": "nu", "M": "nC", "qLD": "nC",
-               "qLDiagInv": "nv", "userdata": "nuserdata", "qfrc_passive": "nv"}
+               "qLDiagInv": "nv", "userdata": "nuserdata", "qfrc_passive": "nv", "act": "na"}
+DATA_SCALARS = {"time": "mjtNum"}  # of mjData
 MODEL_ARRAYS = {"numeric_data": "nnumericdata"}
 MODEL_INT_ARRAYS = {"numeric_size": "nnumeric"}
-MODEL_SIZES = ("nq", "nv", "nu", "nM", "nC", "nuserdata", "nnumeric", "nnumericdata")
+# what the actuator-dynamics callback reads (mjModel arrays of nu rows)
+ACT_MODEL_ARRAYS = {"actuator_dynprm": "mjtNum *", "actuator_actadr": "int *"}
+MODEL_SIZES = ("nq", "nv", "nu", "nM", "nC", "nuserdata", "nnumeric", "nnumericdata", "na")
 OPTION_FIELDS = {"timestep": "mjtNum", "integrator": "int"}  # of mjModel.opt
 
 
@@ -415,6 +449,18 @@ def hook_offsets() -> dict:
                 raise RuntimeError(f"petrel_mj.engine.hook: {struct}.{name} is declared "
                                    f"'{declared}', the hook reads it as '{ctype}'")
             out[(struct, name)] = offset_of(struct, name)
+    for name, ctype in ACT_MODEL_ARRAYS.items():
+        declared = str(_field("mjModel", name).type)
+        if declared != ctype:
+            raise RuntimeError(f"petrel_mj.engine.hook: mjModel.{name} is declared "
+                               f"'{declared}', the hook reads it as '{ctype}'")
+        out[("mjModel", name)] = offset_of("mjModel", name)
+    for name, ctype in DATA_SCALARS.items():
+        declared = str(_field("mjData", name).type)
+        if declared != ctype:
+            raise RuntimeError(f"petrel_mj.engine.hook: mjData.{name} is declared "
+                               f"'{declared}', the hook reads it as '{ctype}'")
+        out[("mjData", name)] = offset_of("mjData", name)
     if str(_field("mjModel", "opt").type) != "mjOption":
         raise RuntimeError("petrel_mj.engine.hook: mjModel.opt is not an mjOption")
     for name, ctype in OPTION_FIELDS.items():
@@ -445,6 +491,15 @@ def check_offsets(offsets: dict, model: mujoco.MjModel, data: mujoco.MjData) -> 
         got = word(model, "mjOption", name, ctype)
         if got != getattr(model.opt, name):
             bad.append(f"mjModel.opt.{name} reads {got}, the binding says {getattr(model.opt, name)}")
+    for name in ACT_MODEL_ARRAYS:
+        array = getattr(model, name)
+        got = word(model, "mjModel", name, ctypes.c_void_p) or 0
+        if array.size and got != array.ctypes.data:
+            bad.append(f"mjModel.{name} reads address {got:#x}, the binding's values lie at "
+                       f"{array.ctypes.data:#x}")
+    got = word(data, "mjData", "time", ctypes.c_double)
+    if got != data.time:
+        bad.append(f"mjData.time reads {got}, the binding says {data.time}")
     for obj, struct, arrays in ((data, "mjData", DATA_ARRAYS), (model, "mjModel", MODEL_ARRAYS),
                                 (model, "mjModel", MODEL_INT_ARRAYS)):
         for name, count in arrays.items():
@@ -471,14 +526,19 @@ _PROBE_XML = """<mujoco>
       <body pos="0 0 1"><joint name="ball" type="ball"/><geom size=".1" pos=".2 0 0"/>
       </body></body></body>
     <body pos="2 0 0"><freejoint/><geom size=".1"/></body></worldbody>
-  <actuator><motor joint="hinge"/><orientation joint="ball" kp="1" input="quat"/></actuator>
-</mujoco>"""  # nq 19, nv 16, nu 5, nM 76, nC 61, nuserdata 7, nnumeric 2, nnumericdata 6
+  <actuator><motor joint="hinge"/><orientation joint="ball" kp="1" input="quat"/>
+    <general joint="hinge" dyntype="filter" dynprm="1"/>
+    <general joint="hinge" dyntype="filter" dynprm="1"/>
+    <general joint="hinge" dyntype="filter" dynprm="1"/></actuator>
+</mujoco>"""  # nq 19, nv 16, nu 8, nM 76, nC 61, nuserdata 7, nnumeric 2, nnumericdata 6, na 3
 
 
 def _validated_offsets() -> dict:
     offsets = hook_offsets()
     model = mujoco.MjModel.from_xml_string(_PROBE_XML)
-    check_offsets(offsets, model, mujoco.MjData(model))
+    data = mujoco.MjData(model)
+    data.time = 1.25  # not 0, so that a wrong offset cannot read it back by chance
+    check_offsets(offsets, model, data)
     return offsets
 
 
@@ -519,17 +579,21 @@ def _mujoco_library():
 # numba's cache only notices changes to this file, so an edited force model would keep
 # running its old code (seen). Compiling it costs about 1 s per process.
 @njit(cache=False)
-def apply_block(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, damping_dt):
+def apply_block(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, damping_dt, act,
+                time):
     """Apply the hydrodynamics of one block to one state (forces into ``qfrc``, added mass
     into ``M`` and its factor ``qld``/``qld_diag_inv``, the mark into ``userdata``).
     ``damping_dt`` > 0: also add ``damping_dt`` times the hydrodynamic damping to M
-    (:func:`_implicit_damping`). Returns True if the caller must refactor M with
-    ``mj_factorM``."""
+    (:func:`_implicit_damping`). ``act``, ``time``: the MjData's activations and time (the
+    bladder's dynamics, a time-varying current). Returns True if the caller must refactor M
+    with ``mj_factorM``."""
     refactor = False
     flags = int(block[H_FLAGS])
     qa = int(block[H_QPOS])
     da = int(block[H_DOF])
     c = _offset(block, H_HYDRO)
+    env = _offset(block, int(block[H_ENV]))
+    eflags = int(env[E_FLAGS])
     # rotation body -> world from the free joint's quaternion (w, x, y, z)
     qw, qx, qy, qz = qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6]
     s = 1.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
@@ -544,11 +608,32 @@ def apply_block(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, d
     r22 = 1.0 - 2.0 * s * (qx * qx + qy * qy)
     vx, vy, vz = qvel[da], qvel[da + 1], qvel[da + 2]  # world frame
     wx, wy, wz = qvel[da + 3], qvel[da + 4], qvel[da + 5]  # body frame
-    bx = r00 * vx + r10 * vy + r20 * vz  # body-frame linear velocity R^T v
+    # the current (world axes: x = xi, y = -zeta, z = eta) and the water's accelerations
+    ax = ay = az = 0.0  # the current's rate of change along the path, MuJoCo body axes
+    mx = my = mz = 0.0  # the water's own acceleration, MuJoCo body axes
+    if (eflags & ENV_CURRENT) != 0:
+        e = H_ENV_SIZES
+        k = current_terms(env, int(block[e]), int(block[e + 1]), int(block[e + 2]),
+                          int(block[e + 3]), time, qpos[qa], qpos[qa + 2], -qpos[qa + 1],
+                          vx, vz, -vy)
+        vx -= k[0]  # from here on: velocity relative to the water
+        vy += k[2]
+        vz -= k[1]
+        pwx, pwy, pwz = k[3], -k[5], k[4]
+        mwx, mwy, mwz = k[6], -k[8], k[7]
+        ax = r00 * pwx + r10 * pwy + r20 * pwz
+        ay = r01 * pwx + r11 * pwy + r21 * pwz
+        az = r02 * pwx + r12 * pwy + r22 * pwz
+        mx = r00 * mwx + r10 * mwy + r20 * mwz
+        my = r01 * mwx + r11 * mwy + r21 * mwz
+        mz = r02 * mwx + r12 * mwy + r22 * mwz
+    bx = r00 * vx + r10 * vy + r20 * vz  # body-frame linear velocity R^T v (through the water)
     by = r01 * vx + r11 * vy + r21 * vz
     bz = r02 * vx + r12 * vy + r22 * vz
 
-    delta_b = min(max(ctrl[int(block[H_CTRL_DB])], block[H_DB_RANGE]), block[H_DB_RANGE + 1])
+    act_db = int(block[H_ACT_DB])
+    raw_db = act[act_db - 1] if act_db > 0 else ctrl[int(block[H_CTRL_DB])]
+    delta_b = min(max(raw_db, block[H_DB_RANGE]), block[H_DB_RANGE + 1])
     n = min(max(ctrl[int(block[H_CTRL_N])], block[H_N_RANGE]), block[H_N_RANGE + 1])
     f0 = H_FIN
     delta_h = 0.5 * (qpos[int(block[f0])] + qpos[int(block[f0 + 1])])
@@ -556,21 +641,30 @@ def apply_block(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, d
     delta_r = qpos[int(block[H_ROLL])]
 
     # paper frame: (u, v, w) = (bx, bz, -by), (p, q, r) = (wx, wz, -wy); up = R^T e_z
-    X, Y, Z, K, Mm, N = hydro_wrench(bx, bz, -by, wx, wz, -wy, r20, r22, -r21,
-                                     delta_b, n, delta_h, delta_v, delta_r, block[H_BUOYANCY], c,
-                                     (flags & VISCOUS) != 0, (flags & PROPELLER) != 0,
-                                     (flags & HYDROSTATIC) != 0)
+    e = H_ENV_SIZES
+    X, Y, Z, K, Mm, N, scale = ocean_wrench(
+        bx, bz, -by, wx, wz, -wy, r20, r22, -r21, qpos[qa + 2], mx, mz, -my, delta_b, n,
+        delta_h, delta_v, delta_r, block[H_BUOYANCY], c, env,
+        (int(block[e]), int(block[e + 1]), int(block[e + 2]), int(block[e + 3]),
+         int(block[e + 4])),
+        (flags & VISCOUS) != 0, (flags & PROPELLER) != 0, (flags & HYDROSTATIC) != 0)
     fx, fy, fz = X, -Z, Y  # MuJoCo body frame
     tx, ty, tz = K, -N, Mm
     if (flags & ADDED_MASS) != 0:
         A = _offset(block, H_MA)
-        # c = (-omega x v_body, 0); force -T^T M_A c
-        c0 = -(wy * bz - wz * by)
-        c1 = -(wz * bx - wx * bz)
-        c2 = -(wx * by - wy * bx)
+        if scale != 1.0:  # the water's density, the hull's submerged share
+            As = _scratch36c()
+            for k in range(36):
+                As[k] = A[k] * scale
+            A = As
+        # c = (-omega x v_body, 0) with the velocity through the water; force -T^T M_A c,
+        # and M_A times the current's change along the path, a (the relative-velocity form)
+        c0 = -(wy * bz - wz * by) - ax
+        c1 = -(wz * bx - wx * bz) - ay
+        c2 = -(wx * by - wy * bx) - az
         extra = _scratch6()  # added to M_A's diagonal (MuJoCo body axes)
         if damping_dt > 0.0:
-            _implicit_damping(extra, damping_dt, bx, by, bz, c)
+            _implicit_damping(extra, damping_dt * scale, bx, by, bz, c)
         else:
             for k in range(6):
                 extra[k] = 0.0
@@ -729,7 +823,7 @@ def _augment_mass_matrix(block, A, extra, r00, r01, r02, r10, r11, r12, r20, r21
 
 
 @njit(cache=True)
-def unfit_code(block, nq, nv, nu, nM, nC, nuserdata):
+def unfit_code(block, nq, nv, nu, nM, nC, nuserdata, na):
     """0 if ``block`` was packed for a model of these sizes and all its indices lie inside,
     else the ``UNFIT_*`` bits of what does not fit.
 
@@ -765,31 +859,40 @@ def unfit_code(block, nq, nv, nu, nM, nC, nuserdata):
         code |= UNFIT_MIDX
     if not (0 <= block[H_UDATA] and block[H_UDATA] + USERDATA_SIZE <= nuserdata):
         code |= UNFIT_USERDATA
+    if block[H_NA] != na or not (0 <= block[H_ACT_DB] <= na):
+        code |= UNFIT_NA
+    nt, nz = int(block[H_ENV_SIZES]), int(block[H_ENV_SIZES + 1])
+    ny, nx, nw = int(block[H_ENV_SIZES + 2]), int(block[H_ENV_SIZES + 3]), int(block[H_ENV_SIZES + 4])
+    grid = nt * nz * ny * nx
+    if (block[H_ENV] != H_MIN - henv.E_HEAD or min(nt, nz, ny, nx, nw) < 0
+            or (grid == 0 and nt + nz + ny + nx != 0)
+            or block[H_ENV] + section_size(nt, nz, ny, nx, nw) != block[H_SIZE]):
+        code |= UNFIT_ENV
     return code
 
 
 @njit(cache=True)
-def block_fits(block, nq, nv, nu, nM, nC, nuserdata):
+def block_fits(block, nq, nv, nu, nM, nC, nuserdata, na):
     """True if :func:`unfit_code` finds nothing amiss."""
-    return unfit_code(block, nq, nv, nu, nM, nC, nuserdata) == 0
+    return unfit_code(block, nq, nv, nu, nM, nC, nuserdata, na) == 0
 
 
 @njit(cache=True)
-def _block_code(block, size, nq, nv, nu, nM, nC, nuserdata):
-    if size < H_HYDRO or block.size < size:
+def _block_code(block, size, nq, nv, nu, nM, nC, nuserdata, na):
+    if size < H_MIN or block.size < size:
         return NOT_A_BLOCK
     if block[H_MAGIC] != MAGIC or block[H_SIZE] != size:
         return NOT_A_BLOCK
     if _weighted_sum(block) != block[H_CHECK]:
         return BAD_CHECK
-    return unfit_code(block, nq, nv, nu, nM, nC, nuserdata)
+    return unfit_code(block, nq, nv, nu, nM, nC, nuserdata, na)
 
 
-def block_code(block, size, nq, nv, nu, nM, nC, nuserdata) -> int:
+def block_code(block, size, nq, nv, nu, nM, nC, nuserdata, na=0) -> int:
     """What the hook will do with ``block`` (the numeric data of a model whose first
     numeric holds ``size`` values): 0 apply it, else why not (:data:`NOT_A_BLOCK`,
     :data:`BAD_CHECK` or ``UNFIT_*`` bits). The native hook's own tests, callable per step."""
-    return int(_block_code(block, size, nq, nv, nu, nM, nC, nuserdata))
+    return int(_block_code(block, size, nq, nv, nu, nM, nC, nuserdata, na))
 
 
 _lock = threading.Lock()
@@ -800,13 +903,14 @@ def _compile_callback():
     off = _validated_offsets()
     lib = _mujoco_library()
     factor_m = lib.mj_factorM
-    o_qpos, o_qvel, o_ctrl, o_m, o_qld, o_dinv, o_user, o_qfrc = (off[("mjData", name)]
-                                                                 for name in DATA_ARRAYS)
+    o_qpos, o_qvel, o_ctrl, o_m, o_qld, o_dinv, o_user, o_qfrc, o_act = (
+        off[("mjData", name)] for name in DATA_ARRAYS)
+    o_time = off[("mjData", "time")]
     o_numeric = off[("mjModel", "numeric_data")]
     o_numeric_size = off[("mjModel", "numeric_size")]
-    o_nq, o_nv, o_nu, o_nm, o_nc, o_nuser, o_nnumeric, o_ndata = (off[("mjModel", name)]
-                                                                  for name in MODEL_SIZES)
-    h_min = H_HYDRO
+    o_nq, o_nv, o_nu, o_nm, o_nc, o_nuser, o_nnumeric, o_ndata, o_na = (
+        off[("mjModel", name)] for name in MODEL_SIZES)
+    h_min = H_MIN
     o_timestep, o_integrator = off[("mjOption", "timestep")], off[("mjOption", "integrator")]
     rk4 = _RK4
 
@@ -830,12 +934,13 @@ def _compile_callback():
             return  # not a block pack_block wrote (foreign, edited, spoofed): never touched
         nq, nv, nu = _read_i64(mi + o_nq), _read_i64(mi + o_nv), _read_i64(mi + o_nu)
         nm, nc, nuser = _read_i64(mi + o_nm), _read_i64(mi + o_nc), _read_i64(mi + o_nuser)
+        na = _read_i64(mi + o_na)
         # the check value vouches for the indices against the recorded sizes (block_check):
         # if those are the model's, the block fits; otherwise say why in H_STATUS
         if not (block[H_NQ] == nq and block[H_NV] == nv and block[H_NU] == nu
-                and block[H_NM] == nm and block[H_NC] == nc
+                and block[H_NM] == nm and block[H_NC] == nc and block[H_NA] == na
                 and block[H_UDATA] + USERDATA_SIZE <= nuser and block[H_STATUS] == 0.0):
-            code = unfit_code(block, nq, nv, nu, nm, nc, nuser)
+            code = unfit_code(block, nq, nv, nu, nm, nc, nuser, na)
             if block[H_STATUS] != code:  # a block that is applied is left as it was packed
                 block[H_STATUS] = code
             if code != 0:
@@ -852,10 +957,76 @@ def _compile_callback():
                        _f64_pointer(_read_i64(di + o_qvel)), _f64_pointer(_read_i64(di + o_ctrl)),
                        _f64_pointer(_read_i64(di + o_m)), _f64_pointer(_read_i64(di + o_qld)),
                        _f64_pointer(_read_i64(di + o_dinv)), userdata,
-                       _f64_pointer(_read_i64(di + o_qfrc)), damping_dt):
+                       _f64_pointer(_read_i64(di + o_qfrc)), damping_dt,
+                       _f64_pointer(_read_i64(di + o_act)), _f64_pointer(di + o_time)[0]):
             factor_m(m, d)
 
     return passive, off
+
+
+# --------------------------------------------------------------------------- actuator dynamics
+#: dynprm[0] of an actuator whose dynamics the PETREL callback computes (mjDYN_USER): its
+#: dynprm are (ACT_MAGIC, tau in s, rate limit in the control's unit per s, low, high)
+ACT_MAGIC = 73758234.0
+DYN_TAU, DYN_RATE, DYN_LOW, DYN_HIGH = 1, 2, 3, 4
+
+
+@njit(cache=True, inline="always")
+def rate_limited(target, act, tau, rate):
+    """d act / dt: toward ``target`` with time constant ``tau``, at most ``rate`` per second
+    either way (a pump or motor at its speed limit)."""
+    x = (target - act) / tau
+    return min(max(x, -rate), rate)
+
+
+def _compile_act_dyn():
+    off = _validated_offsets()
+    o_ctrl, o_act = off[("mjData", "ctrl")], off[("mjData", "act")]
+    o_dynprm, o_actadr = off[("mjModel", "actuator_dynprm")], off[("mjModel", "actuator_actadr")]
+    ndyn = int(mujoco.mjNDYN)
+
+    @cfunc(types.float64(types.voidptr, types.voidptr, types.int32), nopython=True)
+    def act_dyn(m, d, i):
+        mi = _voidptr_to_int(m)
+        di = _voidptr_to_int(d)
+        prm = _offset(_f64_pointer(_read_i64(mi + o_dynprm)), i * ndyn)
+        if prm[0] != ACT_MAGIC:
+            return 0.0  # not a PETREL actuator: no dynamics of ours
+        adr = _i32_pointer(_read_i64(mi + o_actadr))[i]
+        if adr < 0:
+            return 0.0
+        target = min(max(_f64_pointer(_read_i64(di + o_ctrl))[i], prm[DYN_LOW]), prm[DYN_HIGH])
+        return rate_limited(target, _f64_pointer(_read_i64(di + o_act))[adr], prm[DYN_TAU],
+                            prm[DYN_RATE])
+
+    return act_dyn
+
+
+def install_actuator_dynamics():
+    """Install the PETREL actuator-dynamics callback as MuJoCo's ``mjcb_act_dyn``
+    (idempotent): rate-limited first-order dynamics for the actuators that carry
+    :data:`ACT_MAGIC` (a model built with ``actuator_dynamics=True``); every other user-dynamics
+    actuator gets 0. Raises if another callback holds the slot."""
+    with _lock:
+        if "act_dyn" not in _state:
+            _state["act_dyn"] = _compile_act_dyn()
+            _state["act_dyn_ctypes"] = _state["act_dyn"].ctypes
+        current = mujoco.get_mjcb_act_dyn()
+        if current is not None and current is not _state["act_dyn_ctypes"]:
+            raise HookError("petrel_mj: mjcb_act_dyn already holds another callback "
+                            f"({current!r}); uninstall it before simulating PETREL's actuator "
+                            "dynamics")
+        if current is None:
+            mujoco.set_mjcb_act_dyn(_state["act_dyn_ctypes"])
+
+
+def actuator_dynamics_installed() -> bool:
+    return "act_dyn_ctypes" in _state and mujoco.get_mjcb_act_dyn() is _state["act_dyn_ctypes"]
+
+
+def has_actuator_dynamics(model: mujoco.MjModel) -> bool:
+    """True if ``model`` has actuators whose dynamics the PETREL callback computes."""
+    return bool(model.nu) and bool(np.any(model.actuator_dynprm[:, 0] == ACT_MAGIC))
 
 
 def install():
@@ -946,9 +1117,9 @@ def block_problems(model: mujoco.MjModel) -> list[str]:
     name = model.numeric(0).name
     size = int(model.numeric_size[0])
     data = model.numeric_data
-    if size < H_HYDRO:
+    if size < H_MIN:
         return [f"the first numeric '{name}' holds {size} values, fewer than the "
-                f"{H_HYDRO} of a hook block header"]
+                f"{H_MIN} of a hook block header"]
     block = data[:size]
     if block[H_MAGIC] != MAGIC:
         return [f"the first numeric '{name}' does not start with the magic {MAGIC:.0f} "
@@ -962,15 +1133,23 @@ def block_problems(model: mujoco.MjModel) -> list[str]:
                 f"fields ({_whole(check)}): the block was edited or not written by pack_block"]
     problems = []
     sizes = {"nq": (H_NQ, model.nq), "nv": (H_NV, model.nv), "nu": (H_NU, model.nu),
-             "nM": (H_NM, model.nM)}
+             "nM": (H_NM, model.nM), "na": (H_NA, model.na)}
     for label, (k, actual) in sizes.items():
         if block[k] != actual:
             problems.append(f"the block was packed for {label} {_whole(block[k])}, the "
                             f"model's {label} is {actual}")
-    code = unfit_code(block, model.nq, model.nv, model.nu, model.nM, model.nC, model.nuserdata)
+    code = unfit_code(block, model.nq, model.nv, model.nu, model.nM, model.nC, model.nuserdata,
+                      model.na)
     if code & UNFIT_USERDATA:
         problems.append(f"the hook keeps {MARK_SIZE} values in userdata from address "
                         f"{_whole(block[H_UDATA])}, the model's nuserdata is {model.nuserdata}")
+    if code & UNFIT_ENV:
+        problems.append(f"the environment section (from {_whole(block[H_ENV])}, sizes "
+                        f"{[_whole(x) for x in block[H_ENV_SIZES:H_ENV_SIZES + 5]]}) does not "
+                        f"fill the block's {size} values")
+    if code & UNFIT_NA and block[H_NA] == model.na:
+        problems.append(f"the bladder's act address {_whole(block[H_ACT_DB] - 1)} lies outside "
+                        f"the model's {model.na} activations")
     for bit in (UNFIT_HULL, UNFIT_FIN, UNFIT_CTRL, UNFIT_MIDX):
         if code & bit:
             problems.append(f"a {UNFIT_NAMES[bit]} of the block lies outside the model")
@@ -1015,7 +1194,7 @@ def applied_count(model: mujoco.MjModel, data: mujoco.MjData) -> int:
     """How many times the hook has applied ``model``'s block to ``data`` (kept in
     ``data.userdata``, so per MjData: threads never share it). A step adds at least one (four
     with RK4); :func:`mujoco.mj_resetData` sets it to zero. 0 for a model without a block."""
-    if not is_petrel_model(model) or model.nnumeric < 1 or model.numeric_size[0] < H_HYDRO:
+    if not is_petrel_model(model) or model.nnumeric < 1 or model.numeric_size[0] < H_MIN:
         return 0
     k = int(model.numeric_data[H_UDATA]) + U_APPLIED
     return int(data.userdata[k]) if 0 <= k < model.nuserdata else 0
@@ -1068,12 +1247,19 @@ class BlockGuard:
         self.model = model
         self.block = model.numeric_data  # a view into the model
         self.sizes = (int(model.numeric_size[0]), model.nq, model.nv, model.nu, model.nM,
-                      model.nC, model.nuserdata)
+                      model.nC, model.nuserdata, model.na)
         self.count = int(self.block[H_UDATA]) + U_APPLIED  # in each MjData's userdata
+        self.dynamics = has_actuator_dynamics(model)
 
     def before_step(self, what: str = "the step") -> None:
         if "ctypes" not in _state or mujoco.get_mjcb_passive() is not _state["ctypes"]:
             require_installed(what)
+        if self.dynamics and not actuator_dynamics_installed():
+            current = mujoco.get_mjcb_act_dyn()
+            raise HookError(f"the PETREL actuator-dynamics callback is not installed: "
+                            f"mjcb_act_dyn holds {'nothing' if current is None else current!r}, "
+                            f"so in {what} the bladder and the internal masses would not move; "
+                            "call petrel_mj.engine.hook.install_actuator_dynamics()")
         if _block_code(self.block, *self.sizes) != 0:
             check_block(self.model)  # names why
             raise HookBlockError("the PETREL hook refuses the model's block")  # not reached

@@ -25,6 +25,7 @@ import numpy as np
 from petrel_mj import frames
 from petrel_mj.atomic import write_text
 from petrel_mj.engine import hook
+from petrel_mj.environment import STILL, Environment
 from petrel_mj.errors import ParameterError, StepLimitError
 from petrel_mj.params import CONTROL_NAMES, VehicleParams, parallel_axis
 from petrel_mj.resources import mjcf_path
@@ -100,8 +101,18 @@ def _set_servo(actuator, kp, kv):
 
 
 def build_spec(params: VehicleParams, *, scene: bool = True, timestep: float = DEFAULT_TIMESTEP,
-               integrator: str = DEFAULT_INTEGRATOR, flags=None) -> mujoco.MjSpec:
-    """An MjSpec of the vehicle (in its water scene if ``scene``), hook block included."""
+               integrator: str = DEFAULT_INTEGRATOR, flags=None,
+               environment: Environment | None = None,
+               actuator_dynamics: bool = False) -> mujoco.MjSpec:
+    """An MjSpec of the vehicle (in its water scene if ``scene``), hook block included.
+
+    ``environment``: the water around the vehicle (default: the paper's still, unbounded
+    water of one density). ``actuator_dynamics``: the bladder, the pitch mass and the roll
+    pendulum follow their commands at the pump's and motors' speed limits of the vehicle's
+    ``power`` section (default: at once, as the paper has it)."""
+    if environment is not None and not isinstance(environment, Environment):
+        raise TypeError(f"environment must be a petrel_mj.environment.Environment, got "
+                        f"{type(environment).__name__}")
     if integrator not in INTEGRATORS:
         raise ValueError(f"unknown integrator '{integrator}' (valid: {sorted(INTEGRATORS)})")
     if not (np.isfinite(timestep) and timestep > 0):
@@ -117,10 +128,12 @@ def build_spec(params: VehicleParams, *, scene: bool = True, timestep: float = D
     spec.nuserdata = max(spec.nuserdata, hook.USERDATA_SIZE)  # the hook's mark and count
     _set_mass_properties(spec, params)
     _set_actuators(spec, params)
+    if actuator_dynamics:
+        _set_actuator_dynamics(spec, params, timestep)
     flags_value = _flags_value(flags)
 
     model = _compile(spec, params)  # first pass: addresses for the hook block
-    block = _hook_block(model, params, flags_value)
+    block = _hook_block(model, params, flags_value, environment or STILL)
     numeric = spec.numeric(hook.BLOCK_NAME)  # petrel.xml carries one, for plain MuJoCo
     if numeric is None:
         numeric = spec.add_numeric(name=hook.BLOCK_NAME)
@@ -234,10 +247,43 @@ def _set_actuators(spec, params: VehicleParams):
     prop.biasprm[0:3] = [0.0, 0.0, -kv]
 
 
-def _hook_block(model: mujoco.MjModel, params: VehicleParams, flags: int) -> np.ndarray:
+#: actuators that get rate-limited dynamics with ``actuator_dynamics``, and the ``power``
+#: key of their speed limit
+DYNAMIC_ACTUATORS = {"dB": "pump_rate", "dlp": "pitch_speed", "delta_r": "roll_speed"}
+
+
+def actuator_rates(params: VehicleParams) -> dict[str, float]:
+    """Each dynamic actuator's speed limit in its control's unit per second: the pump's flow
+    as net buoyancy (N/s: rho g Q), the pitch mass (m/s) and the roll pendulum (rad/s)."""
+    p = params.power
+    return {"dB": p["pump_rate"] * 1e-6 * params.rho * params.g,
+            "dlp": p["pitch_speed"], "delta_r": p["roll_speed"]}
+
+
+def _set_actuator_dynamics(spec, params: VehicleParams, timestep: float):
+    """Rate-limited first-order dynamics (:func:`petrel_mj.engine.hook.rate_limited`, time
+    constant one step) on the bladder, the pitch mass and the roll pendulum: the servo
+    tracks the activation, which moves toward the command at the actuator's speed limit."""
+    for name, rate in actuator_rates(params).items():
+        actuator = spec.actuator(name)
+        lo, hi = params.control_ranges[name]
+        actuator.dyntype = mujoco.mjtDyn.mjDYN_USER
+        prm = np.zeros(mujoco.mjNDYN)
+        prm[0] = hook.ACT_MAGIC
+        prm[hook.DYN_TAU], prm[hook.DYN_RATE] = timestep, rate
+        prm[hook.DYN_LOW], prm[hook.DYN_HIGH] = lo, hi
+        actuator.dynprm = prm
+        actuator.actlimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        actuator.actrange = [lo, hi]
+
+
+def _hook_block(model: mujoco.MjModel, params: VehicleParams, flags: int,
+                environment: Environment) -> np.ndarray:
     idx = ModelIndex.of(model)
     da = idx.hull_dof
     m_index = hook.mass_matrix_indices(model, da)
+    db = idx.actuator["dB"]
+    act_db = int(model.actuator_actadr[db]) if model.actuator_dyntype[db] else None
     return hook.pack_block(
         flags=flags,
         hull_qpos=idx.hull_qpos,
@@ -255,6 +301,10 @@ def _hook_block(model: mujoco.MjModel, params: VehicleParams, flags: int) -> np.
         userdata_address=0,
         added_mass_mj=frames.added_mass_paper_to_mujoco(params.added_mass_matrix()),
         hydro_vector=params.hydro_vector(),
+        na=model.na,
+        act_db=act_db,
+        environment=environment.pack(params),
+        environment_sizes=environment.sizes(params),
     )
 
 
@@ -491,7 +541,8 @@ def write_xml(params: VehicleParams, path: str | Path, **kwargs) -> Path:
     spec = build_spec(params, **kwargs)
     spec.compile()
     text = spec.to_xml()
-    block = _hook_block(mujoco.MjModel.from_xml_string(text), params, flags)
+    block = _hook_block(mujoco.MjModel.from_xml_string(text), params, flags,
+                        kwargs.get("environment") or STILL)
     root = _parse_xml(text)
     _set_attrs(_element(root, "numeric", hook.BLOCK_NAME), size=str(block.size), data=_vec(block))
     text = _xml_text(root)

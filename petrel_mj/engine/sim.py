@@ -28,7 +28,9 @@ from mujoco import rollout as mj_rollout
 from petrel_mj import frames
 
 from petrel_mj.engine import hook
+from petrel_mj.engine.energy import ENERGY_COLUMNS, EnergyMeter
 from petrel_mj.engine.render import renderer_for
+from petrel_mj.environment import STILL, Environment
 from petrel_mj.errors import SimulationDiverged, StepLimitError
 from petrel_mj.engine.model import (DEFAULT_INTEGRATOR, DEFAULT_TIMESTEP, MIN_TIMESTEP,
                                     ModelIndex, build_model)
@@ -183,11 +185,15 @@ def check_data(data: mujoco.MjData, before: np.ndarray, t_start: float,
 
 def place_vehicle(model: mujoco.MjModel, data: mujoco.MjData, index: ModelIndex,
                   controls: Mapping[str, float], *, position=(0.0, 0.0, 0.0),
-                  angles=(0.0, 0.0, 0.0), nu=(START_SURGE_SPEED, 0.0, 0.0, 0.0, 0.0, 0.0)) -> None:
+                  angles=(0.0, 0.0, 0.0), nu=(START_SURGE_SPEED, 0.0, 0.0, 0.0, 0.0, 0.0),
+                  water=(0.0, 0.0, 0.0)) -> None:
     """Write a paper-frame pose and velocity into ``data``, with the internal masses and fins
     at their commands (so no servo transient) and the propeller spinning at n.
 
-    ``controls`` must hold all six Table I names; ``data.ctrl`` is set to them.
+    ``controls`` must hold all six Table I names; ``data.ctrl`` is set to them, and so are
+    the activations of actuators with dynamics (they start where they are commanded).
+    ``nu`` is the velocity through the water; ``water`` (xi, eta, zeta), m/s, the water's
+    velocity there, is added to it: a vehicle set in a current drifts with it.
     """
     q = data.qpos
     for control, joint in _JOINT_OF_CONTROL.items():
@@ -196,13 +202,17 @@ def place_vehicle(model: mujoco.MjModel, data: mujoco.MjData, index: ModelIndex,
         for joint in joints:
             q[index.joint_qpos[joint]] = controls[control]
     for name in CONTROL_NAMES:
-        data.ctrl[index.actuator[name]] = controls[name]
+        i = index.actuator[name]
+        data.ctrl[i] = controls[name]
+        if model.actuator_dyntype[i] and model.actuator_actadr[i] >= 0:
+            data.act[model.actuator_actadr[i]] = controls[name]
     pos, quat = frames.paper_pose_to_mujoco(position, angles)
     qa, da = index.hull_qpos, index.hull_dof
     q[qa:qa + 3] = pos
     q[qa + 3:qa + 7] = quat
     data.qvel[:] = 0.0
     data.qvel[da:da + 6] = frames.paper_velocity_to_mujoco_free(quat, np.asarray(nu, float))
+    data.qvel[da:da + 3] += frames.P @ np.asarray(water, float)  # earth (xi, eta, zeta) -> world
     data.qvel[index.joint_dof["propeller"]] = 2 * math.pi * controls["n"]
 
 
@@ -214,16 +224,31 @@ class Simulation:
         timestep: MuJoCo time step in s.
         integrator: "implicitfast" (default), "rk4", "euler" or "implicit".
         flags: hydro terms (see :func:`petrel_mj.engine.model.hydro_flags`).
+        environment: the water (:class:`~petrel_mj.environment.Environment`: currents,
+            density, the free surface); default the paper's still, unbounded water.
+        actuator_dynamics: the bladder, pitch mass and roll pendulum move at their pump and
+            motor speed limits (default: at once, as in the paper).
+        energy: :meth:`run` adds the columns :data:`~petrel_mj.engine.energy.ENERGY_COLUMNS`
+            (bladder net buoyancy, electrical power, energy since the reset), stepping one
+            step at a time to integrate the power.
     """
 
     def __init__(self, params: VehicleParams | None = None, *, timestep: float = DEFAULT_TIMESTEP,
-                 integrator: str = DEFAULT_INTEGRATOR, flags=None, scene: bool = True):
+                 integrator: str = DEFAULT_INTEGRATOR, flags=None, scene: bool = True,
+                 environment: Environment | None = None, actuator_dynamics: bool = False,
+                 energy: bool = False):
         hook.install()
+        if actuator_dynamics:
+            hook.install_actuator_dynamics()
         self.params = params if params is not None else load()
+        self.environment = environment if environment is not None else STILL
         self.model = build_model(self.params, timestep=timestep, integrator=integrator,
-                                 flags=flags, scene=scene)
+                                 flags=flags, scene=scene, environment=self.environment,
+                                 actuator_dynamics=actuator_dynamics)
         self.data = mujoco.MjData(self.model)
         self._block = hook.BlockGuard(self.model)
+        self.meter = EnergyMeter(self.model, self.params) if energy else None
+        self.columns = STATE_COLUMNS + (ENERGY_COLUMNS if energy else ())
         self._state = np.empty(mujoco.mj_stateSize(self.model, mujoco.mjtState.mjSTATE_INTEGRATION))
         self._renderer = None
         self.index = ModelIndex.of(self.model)
@@ -250,7 +275,8 @@ class Simulation:
               position=(0.0, 0.0, 0.0), angles=(0.0, 0.0, 0.0), nu=None) -> None:
         """Reset to a paper-frame pose and velocity, internal masses and fins at their commands.
 
-        ``nu`` (u, v, w, p, q, r) overrides ``u0`` (surge speed with all else zero).
+        ``nu`` (u, v, w, p, q, r) overrides ``u0`` (surge speed with all else zero); either
+        is the velocity through the water (in a current the vehicle starts drifting with it).
         """
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
@@ -259,8 +285,13 @@ class Simulation:
         self.controls = {name: 0.0 for name in CONTROL_NAMES}
         self.set_controls(controls or {})
         nu = (u0, 0.0, 0.0, 0.0, 0.0, 0.0) if nu is None else nu
-        place_vehicle(m, d, self.index, self.controls, position=position, angles=angles, nu=nu)
+        current = self.environment.current
+        water = current.at(0.0, *position) if current is not None else (0.0, 0.0, 0.0)
+        place_vehicle(m, d, self.index, self.controls, position=position, angles=angles, nu=nu,
+                      water=water)
         mujoco.mj_forward(m, d)
+        if self.meter is not None:
+            self.meter.reset(d)
 
     def step(self, nstep: int = 1) -> None:
         """Advance ``nstep`` steps; raise :class:`SimulationDiverged` at the step that failed.
@@ -325,11 +356,16 @@ class Simulation:
         return self._renderer.render(self.data, camera)
 
     def paper_state(self) -> np.ndarray:
-        """(t, xi, eta, zeta, phi, theta, psi, u, v, w, p, q, r) of the hull, paper frames."""
+        """(t, xi, eta, zeta, phi, theta, psi, u, v, w, p, q, r) of the hull, paper frames,
+        and with ``energy`` the :data:`~petrel_mj.engine.energy.ENERGY_COLUMNS` (the
+        :attr:`columns`). The body velocities are over the ground."""
         qa, da = self.index.hull_qpos, self.index.hull_dof
         pos, ang, nu = frames.mujoco_free_to_paper(self.data.qpos[qa:qa + 7],
                                                    self.data.qvel[da:da + 6])
-        return np.concatenate([[self.data.time], pos, ang, nu])
+        parts = [[self.data.time], pos, ang, nu]
+        if self.meter is not None:
+            parts.append(self.meter.row(self.data))
+        return np.concatenate(parts)
 
     def run(self, duration: float, sample: float = 1.0, progress=None) -> np.ndarray:
         """Step for ``duration`` s and return paper states every ``sample`` s (first row: now).
@@ -340,12 +376,13 @@ class Simulation:
         :meth:`stream` gives the same rows one at a time, without holding them all.
         """
         nper, nsamples = self._schedule(duration, sample)
-        rows = self._run_fast(nper, nsamples, sample, progress)
+        rows = self._run_fast(nper, nsamples, sample, progress) if self.meter is None else None
         if rows is not None:
             return rows
-        # something went wrong in the fast pass (a warning, a reset, the hook not applied):
-        # the careful pass from the same start, sample by sample, raises naming the step
-        rows = np.empty((nsamples + 1, len(STATE_COLUMNS)))
+        # something went wrong in the fast pass (a warning, a reset, the hook not applied),
+        # or the energy is metered: the careful pass from the same start, sample by sample,
+        # raises naming the step
+        rows = np.empty((nsamples + 1, len(self.columns)))
         for k, row in enumerate(self._rows(nper, nsamples, sample, None)):
             rows[k] = row
         return rows
@@ -401,7 +438,13 @@ class Simulation:
         offset = 0.0
         yield row
         for _ in range(nsamples):
-            self.step(nper)
+            if self.meter is None:
+                self.step(nper)
+            else:
+                dt = self.timestep
+                for _k in range(nper):
+                    self.step(1)
+                    self.meter.update(self.data, dt)
             row = self.paper_state()
             jump = row[6] - raw
             raw = row[6]

@@ -1,0 +1,90 @@
+"""The energy a run spends: actuator and hotel power from the MuJoCo state, integrated per step.
+
+:class:`EnergyMeter` reads, after each MuJoCo step, the bladder's net buoyancy (its
+activation with actuator dynamics, else its command), the pitch and roll servos' forces and
+speeds, the fins', the propeller's speed, and the ambient pressure at the hull (from the
+environment section of the hook block, :func:`petrel_mj.hydro.environment.water_at`), and
+gives them to the one power formula, :func:`petrel_mj.hydro.power.electrical_power`.
+
+The pump's energy over a step is exact for any bladder motion: the volume pumped out in the
+step, Delta dB / (rho g), times the pressure over the efficiency (an instant bladder, the
+paper's, pays the same energy in the one step it moves). The other terms are the power at
+the end of the step times the step.
+"""
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from petrel_mj.engine import hook
+from petrel_mj.engine.model import ModelIndex
+from petrel_mj.hydro.environment import water_at
+from petrel_mj.hydro.forces import propeller_torque
+from petrel_mj.hydro.power import electrical_power
+from petrel_mj.params import VehicleParams
+
+#: the columns :class:`EnergyMeter` adds to a run's rows
+ENERGY_COLUMNS = ("bladder_dB", "power_W", "energy_J")
+
+
+class EnergyMeter:
+    """Power and cumulative energy of one vehicle's MjData (``docs/environment.md#energy``)."""
+
+    def __init__(self, model: mujoco.MjModel, params: VehicleParams):
+        self.model, self.params = model, params
+        self.index = ModelIndex.of(model)
+        a = self.index.actuator
+        self._db, self._dlp, self._roll = a["dB"], a["dlp"], a["delta_r"]
+        self._fins = (a["delta_h"], a["delta_v"])
+        self._n = a["n"]
+        self._db_act = (int(model.actuator_actadr[self._db])
+                        if model.actuator_dyntype[self._db] else -1)
+        self._c = params.hydro_vector()
+        block = model.numeric_data
+        start = int(block[hook.H_ENV])
+        self._env = np.array(block[start:int(block[hook.H_SIZE])])
+        self._sizes = tuple(int(x) for x in block[hook.H_ENV_SIZES:hook.H_ENV_SIZES + 5])
+        self._db_range = params.control_ranges["dB"]
+        self._n_range = params.control_ranges["n"]
+        p = params.power
+        self._eff = (p["pump_efficiency"], p["motor_efficiency"], p["propeller_efficiency"])
+        self._hotel = p["hotel"]
+        self._volume_per_newton = 1.0 / (params.rho * params.g)
+        self.energy = 0.0
+        self.power = 0.0
+        self._last_db = 0.0
+
+    def bladder(self, data: mujoco.MjData) -> float:
+        """The bladder's actual net buoyancy (N), as the hook applies it."""
+        raw = data.act[self._db_act] if self._db_act >= 0 else data.ctrl[self._db]
+        return min(max(float(raw), self._db_range[0]), self._db_range[1])
+
+    def reset(self, data: mujoco.MjData) -> None:
+        self.energy = 0.0
+        self.power = 0.0
+        self._last_db = self.bladder(data)
+
+    def pressure(self, data: mujoco.MjData) -> float:
+        eta = float(data.qpos[self.index.hull_qpos + 2])
+        return water_at(self._env, *self._sizes, eta)[2]
+
+    def update(self, data: mujoco.MjData, dt: float) -> float:
+        """Account for the step of ``dt`` s that just ended; returns the mean power (W)."""
+        db = self.bladder(data)
+        flow = (db - self._last_db) * self._volume_per_newton / dt
+        self._last_db = db
+        f = data.actuator_force
+        v = data.actuator_velocity  # of each actuator's transmission: power is f v
+        fin_power = sum(abs(float(f[i] * v[i])) for i in self._fins)
+        n = min(max(float(data.ctrl[self._n]), self._n_range[0]), self._n_range[1])
+        total, *_parts = electrical_power(
+            flow, self.pressure(data), float(f[self._dlp]), float(v[self._dlp]),
+            float(f[self._roll]), float(v[self._roll]), fin_power,
+            propeller_torque(n, self._c), n, *self._eff, self._hotel)
+        self.power = total
+        self.energy += total * dt
+        return total
+
+    def row(self, data: mujoco.MjData) -> np.ndarray:
+        """(bladder_dB, power_W, energy_J) now."""
+        return np.array([self.bladder(data), self.power, self.energy])
