@@ -92,6 +92,18 @@ def _positive(name):
     return convert
 
 
+def _nonnegative(name):
+    def convert(text):
+        try:
+            x = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got '{text}'") from None
+        if not (math.isfinite(x) and x >= 0):
+            raise argparse.ArgumentTypeError(f"{name} must be a number >= 0, got '{text}'")
+        return x
+    return convert
+
+
 def _seed(text):
     try:
         x = int(text)
@@ -271,21 +283,58 @@ def _write_rows(handle, rows, batch: int = 1000) -> int:
     return count
 
 
+def _environment_options(p) -> None:
+    p.add_argument("--environment", default=None, metavar="FILE",
+                   help="environment YAML: current, water, surface, seabed_depth "
+                        "(docs/environment.md)")
+    p.add_argument("--current", default=None, metavar="XI,ETA,ZETA",
+                   help="a uniform, constant current in m/s, earth axes (eta up); replaces "
+                        "the environment file's current")
+    p.add_argument("--surface", action="store_true",
+                   help="the free surface at eta = 0 (default: the paper's unbounded water)")
+
+
+def _environment(args, params):
+    """The Environment of --environment, --current and --surface (None: still water)."""
+    from petrel_mj.environment import Current, Environment, load_environment, parse_vector
+
+    try:
+        env = (load_environment(args.environment, g=params.g) if args.environment
+               else Environment())
+        if args.current is not None:
+            env = env.with_(current=Current.constant(parse_vector(args.current),
+                                                     source="--current"))
+    except PetrelError as exc:
+        raise CliError(str(exc)) from None
+    if args.surface:
+        env = env.with_(surface=True)
+    return None if env.still and not math.isfinite(env.seabed_depth) else env
+
+
 def cmd_simulate(args) -> int:
     from petrel_mj.analysis.experiments import simulate
+    from petrel_mj.engine.energy import ENERGY_COLUMNS
     from petrel_mj.engine.sim import STATE_COLUMNS
 
     given = parse_controls(args.controls)
     _check_run_length(args.duration, args.sample, args.dt, args.engine)
+    if args.engine == "reference" and (args.energy or args.actuators == "dynamic"):
+        raise CliError("--energy and --actuators dynamic need --engine mujoco (the reference "
+                       "solver's actuators are quasi-static)")
     output = _output_file(args.output)
     params = _load_vehicle(args)
     controls = _control_vector(given, params)
+    environment = _environment(args, params)
+    dynamics = args.energy if args.actuators is None else args.actuators == "dynamic"
+    columns = STATE_COLUMNS + (ENERGY_COLUMNS if args.energy else ())
     with atomic_output(output) as handle:
         progress = _progress(args.duration, "simulate")
         try:
             rows = simulate(params, controls, args.duration, engine=args.engine, timestep=args.dt,
-                            sample=args.sample, u0=args.u0, progress=progress.update, stream=True)
-            handle.write(",".join(STATE_COLUMNS) + "\n")
+                            sample=args.sample, u0=args.u0, progress=progress.update, stream=True,
+                            environment=environment, depth0=args.depth0, energy=args.energy,
+                            actuator_dynamics=dynamics)
+            handle.write(",".join(columns) + "\n")
             count = _write_rows(handle, rows)  # streamed: memory stays flat on long runs
         finally:
             progress.close()
@@ -736,7 +785,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dt", type=_positive("--dt"), default=DEFAULT_TIMESTEP, help="MuJoCo step, s")
     p.add_argument("--sample", type=_positive("--sample"), default=1.0, help="output interval, s")
     p.add_argument("--engine", choices=["mujoco", "reference"], default="mujoco")
-    p.add_argument("--u0", type=_finite, default=START_SURGE_SPEED, help="initial surge speed, m/s")
+    p.add_argument("--u0", type=_finite, default=START_SURGE_SPEED,
+                   help="initial surge speed through the water, m/s")
+    _environment_options(p)
+    p.add_argument("--depth0", type=_nonnegative("--depth0"), default=0.0, metavar="D",
+                   help="start D m below the surface (eta = -D; default 0)")
+    p.add_argument("--energy", action="store_true",
+                   help="add the columns bladder_dB (N), power_W and energy_J; turns on "
+                        "--actuators dynamic unless --actuators instant is given")
+    p.add_argument("--actuators", choices=["instant", "dynamic"], default=None,
+                   help="instant (the paper's, the default) or dynamic: the bladder, pitch "
+                        "mass and roll pendulum at their pump and motor speed limits")
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("experiment", help="replay a paper experiment, paper against simulation")

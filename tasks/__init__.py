@@ -15,6 +15,7 @@ import math
 
 import petrel_mj  # noqa: F401  (sets the rendering backend before dm_control is imported)
 from petrel_mj.tasks.physics import DivergedError, Physics
+from petrel_mj.tasks.sensors import SENSOR_MODES
 from petrel_mj.tasks.suite import SUITE
 
 ALL = tuple(SUITE.keys())
@@ -25,6 +26,8 @@ TAGS = {tag: tuple(SUITE.tagged(tag).keys()) for tag in ("paper", "lake", "glide
 _NOT_OPTIONS = ("vehicle", "random", "environment_kwargs")
 #: the type of options whose default is None (drawn at random or built in when not given)
 _NONE_DEFAULT_TYPES = {"target_diameter": float, "target_pitch": float, "path": list}
+#: the options every task takes, with their valid values
+_COMMON_OPTIONS = {"sensors": SENSOR_MODES}
 
 
 def task_options(name: str) -> dict:
@@ -38,13 +41,24 @@ def task_options(name: str) -> dict:
 
 def check_task_kwargs(name: str, kwargs: dict) -> dict:
     """``kwargs`` if each is an option of task ``name`` with a value of its type (a bool for a
-    bool option, a finite number for a number, a list for a path); else ValueError naming the
-    key, the value and what is valid."""
+    bool option, a finite number for a number, a list for a path, one of its values for
+    ``sensors``); else ValueError naming the key, the value and what is valid. A YAML
+    ``true``/``false`` given to ``sensors`` is read as the word (``sensors=true``)."""
     options = task_options(name)
+    kwargs = dict(kwargs)
     for key, value in kwargs.items():
         if key not in options:
+            own = [k for k in options if k not in _COMMON_OPTIONS]
             raise ValueError(f"task '{name}' has no option '{key}' (options: "
-                             f"{', '.join(options) or 'none'})")
+                             f"{', '.join(own) or 'none'}), nor is it one of every task "
+                             f"({', '.join(_COMMON_OPTIONS)})")
+        if key in _COMMON_OPTIONS:
+            if isinstance(value, bool):
+                value = kwargs[key] = "true" if value else "false"
+            if value not in _COMMON_OPTIONS[key]:
+                raise ValueError(f"task '{name}' option '{key}' must be one of "
+                                 f"{', '.join(_COMMON_OPTIONS[key])}, got {value!r}")
+            continue
         default = options[key]
         kind = _NONE_DEFAULT_TYPES.get(key, object) if default is None else type(default)
         if kind is bool:
@@ -60,7 +74,7 @@ def check_task_kwargs(name: str, kwargs: dict) -> dict:
             want = {bool: "true or false", int: "a finite number", float: "a finite number",
                     list: "a list", tuple: "a list"}.get(kind, "a value")
             raise ValueError(f"task '{name}' option '{key}' must be {want}, got {value!r}")
-    return dict(kwargs)
+    return kwargs
 
 
 def load(name: str, task_kwargs=None, environment_kwargs=None):

@@ -15,7 +15,9 @@ from dm_control.rl import control
 from petrel_mj.hydro.forces import flow_angles
 from petrel_mj import frames
 from petrel_mj.engine import hook
+from petrel_mj.engine.energy import EnergyMeter
 from petrel_mj.engine.render import renderer_for
+from petrel_mj.environment import STILL, Environment
 from petrel_mj.errors import SimulationDiverged
 from petrel_mj.engine.sim import mujoco_messages, place_vehicle, said, step_count
 from petrel_mj.engine.model import FIN_JOINTS, ModelIndex, build_model
@@ -31,12 +33,37 @@ class Physics(mujoco.Physics):
 
     params: VehicleParams
 
+    #: the water around the vehicle (``from_params(environment=...)``)
+    environment: Environment = STILL
+
     @classmethod
     def from_params(cls, params: VehicleParams, **model_kwargs) -> "Physics":
+        """The physics of vehicle ``params``; ``model_kwargs`` go to
+        :func:`~petrel_mj.engine.model.build_model` (``timestep``, ``environment``,
+        ``actuator_dynamics``, ...)."""
         hook.install()
+        if model_kwargs.get("actuator_dynamics"):
+            hook.install_actuator_dynamics()
         physics = cls.from_model(MjModel(build_model(params, **model_kwargs)))
         physics.params = params
+        physics.environment = model_kwargs.get("environment") or STILL
         return physics
+
+    def meter_energy(self) -> EnergyMeter:
+        """Start metering the energy (:class:`~petrel_mj.engine.energy.EnergyMeter`): from
+        now on :meth:`step` steps one MuJoCo step at a time and integrates the power;
+        :meth:`reset` sets the energy back to 0. Returns the meter (``.energy`` in J,
+        ``.power`` in W)."""
+        self.meter = EnergyMeter(self.model.ptr, self.params)
+        self.meter.reset(self.data.ptr)
+        return self.meter
+
+    def water_velocity(self) -> np.ndarray:
+        """The current (xi, eta, zeta) in m/s where the vehicle is now (0 in still water)."""
+        current = self.environment.current
+        if current is None:
+            return np.zeros(3)
+        return current.at(float(self.data.time), *self.position())
 
     def _reload_from_data(self, data):
         self._diverged = None
@@ -70,6 +97,8 @@ class Physics(mujoco.Physics):
         """Reset the data; this also ends a diverged episode (see :meth:`step`)."""
         self._diverged = None
         super().reset(keyframe_id)
+        if getattr(self, "meter", None) is not None:
+            self.meter.reset(self.data.ptr)
         if getattr(self, "_petrel_renderer", None) is not None:
             self._petrel_renderer.reset_trail()
 
@@ -91,9 +120,15 @@ class Physics(mujoco.Physics):
         self._block.before_step("Physics.step")
         applied = self._block.applied(self.data.ptr)
         t0 = float(self.data.time)
+        meter = getattr(self, "meter", None)
         with mujoco_messages() as messages:
             try:
-                super().step(nstep)
+                if meter is None:
+                    super().step(nstep)
+                else:
+                    for _ in range(nstep):
+                        super().step(1)
+                        meter.update(self.data.ptr, self.timestep())
             except control.PhysicsError as exc:
                 self._diverged = (f"PETREL physics diverged between t = {t0:.3f} s and "
                                   f"t = {t0 + nstep * self.timestep():.3f} s: "
@@ -153,13 +188,15 @@ class Physics(mujoco.Physics):
         return frames.mujoco_to_paper(self.data.qvel[da:da + 3])
 
     def actuator_states(self) -> np.ndarray:
-        """Actual (dB, dlp, delta_r, n, delta_h, delta_v): bladder command (N), pitch-mass shift
+        """Actual (dB, dlp, delta_r, n, delta_h, delta_v): bladder net buoyancy (N), pitch-mass shift
         (m), roll angle (rad), propeller speed (rev/s), mean elevator and rudder angles (rad)."""
         q = self.data.qpos
         j = self.index.joint_qpos
         fins = q[self._fin_qpos]
+        db = self.index.actuator["dB"]
+        act = self.model.actuator_actadr[db]
         return np.array([
-            self.data.ctrl[self.index.actuator["dB"]],
+            self.data.act[act] if self.model.actuator_dyntype[db] else self.data.ctrl[db],
             q[j["pitch_shift"]],
             q[j["roll"]],
             self.data.qvel[self.index.joint_dof["propeller"]] / (2 * math.pi),
@@ -177,5 +214,9 @@ class Physics(mujoco.Physics):
         """Place the vehicle (paper frames) with internal masses and fins at ``controls``."""
         full = {name: 0.0 for name in CONTROL_NAMES}
         full.update(controls)
+        current = self.environment.current
+        water = current.at(float(self.data.time), *position) if current is not None else (0, 0, 0)
         place_vehicle(self.model.ptr, self.data.ptr, self.index, full, position=position,
-                      angles=angles, nu=nu)
+                      angles=angles, nu=nu, water=water)
+        if getattr(self, "meter", None) is not None:
+            self.meter.reset(self.data.ptr)  # the energy counts from the placed state

@@ -8,6 +8,12 @@ or a wrong shape raise ``ValueError``. A diverging physics state raises
 :class:`tasks.physics.DivergedError` instead of MuJoCo's silent reset.
 
 Rewards are products of ``dm_control.utils.rewards.tolerance`` terms, in [0, 1].
+
+Every task takes ``sensors``: ``"true"`` (the default) observes the true state;
+``"realistic"`` replaces the common observations' depth, attitude, heading and body
+velocities with the readings of a pressure depth sensor, an AHRS and a DVL, and adds a DVL
+bottom lock, altitude and surface GPS fixes (:mod:`petrel_mj.tasks.sensors`). The
+task-specific observations and the rewards stay on the true state.
 """
 from __future__ import annotations
 
@@ -25,6 +31,7 @@ from dm_env import specs
 from petrel_mj import frames, paper
 from petrel_mj.params import CONTROL_NAMES, VehicleParams, load as load_vehicle
 from petrel_mj.tasks.physics import Physics
+from petrel_mj.tasks.sensors import NavigationSensors, check_mode
 
 SUITE = containers.TaggedTasks()
 PHYSICS_TIMESTEP = 0.02  # s
@@ -91,19 +98,27 @@ class TurnEstimator:
 
 
 class PetrelTask(base.Task):
-    """Base class: action mapping, seeded initial state, common observations."""
+    """Base class: action mapping, seeded initial state, common observations.
+
+    ``defaults`` are a task's own options; every task also takes those of
+    ``COMMON_DEFAULTS`` (``sensors``: one of :data:`~petrel_mj.tasks.sensors.SENSOR_MODES`).
+    """
 
     actuated: tuple[str, ...] = ()
     control_timestep: float = 1.0  # s
     time_limit: float = 100.0  # s
     defaults: dict[str, Any] = {}
+    COMMON_DEFAULTS: dict[str, Any] = {"sensors": "true"}
 
     def __init__(self, params: VehicleParams, random=None, **config):
-        unknown = sorted(set(config) - set(self.defaults))
+        defaults = {**self.COMMON_DEFAULTS, **self.defaults}
+        unknown = sorted(set(config) - set(defaults))
         if unknown:
             raise ValueError(f"{type(self).__name__}: unknown option(s) {unknown} "
-                             f"(valid: {sorted(self.defaults)})")
-        self.config = {**self.defaults, **config}
+                             f"(valid: {sorted(defaults)})")
+        self.config = {**defaults, **config}
+        check_mode(self.config["sensors"])
+        self._sensors = None  # the episode's NavigationSensors (sensors="realistic")
         self.params = params
         self._lo = np.array([params.control_ranges[n][0] for n in self.actuated])
         self._hi = np.array([params.control_ranges[n][1] for n in self.actuated])
@@ -144,7 +159,14 @@ class PetrelTask(base.Task):
     def initialize_episode(self, physics):
         self._init_pose(physics, self.initial_heading())
         self.reset_task_state(physics)
+        self._reset_sensors()
         super().initialize_episode(physics)
+
+    def _reset_sensors(self):
+        """The episode's sensors, their biases drawn from ``self.random`` (realistic only:
+        ``sensors="true"`` draws nothing)."""
+        if self.config["sensors"] == "realistic":
+            self._sensors = NavigationSensors(self.params.sensors, self.random)
 
     def initial_heading(self) -> float:
         """Heading psi (rad) at the start of an episode, drawn from ``self.random``."""
@@ -174,12 +196,26 @@ class PetrelTask(base.Task):
         scratch = copy.copy(self)
         scratch._random = copy.deepcopy(self.random)
         scratch.reset_task_state(physics)
+        scratch._reset_sensors()  # the scratch's own sensors: the episode's keep their state
         observation = scratch.get_observation(physics)
         return collections.OrderedDict(
             (k, specs.Array(shape=np.shape(v), dtype=np.float64, name=k))
             for k, v in observation.items())
 
     def common_observations(self, physics) -> collections.OrderedDict:
+        """depth, body_velocities, roll_pitch, heading (cos, sin), actuators: the true state
+        (``sensors="true"``) or the sensor readings, then dvl_lock, altitude, gps,
+        gps_valid, gps_age (``sensors="realistic"``, :mod:`petrel_mj.tasks.sensors`);
+        actuators is the true actuator state in both."""
+        if self.config["sensors"] == "realistic":
+            if self._sensors is None:  # observed before the first episode
+                self._reset_sensors()
+            readings = self._sensors.read(physics, self.random)
+            keys = ("depth", "body_velocities", "roll_pitch", "heading")
+            obs = collections.OrderedDict((k, readings.pop(k)) for k in keys)
+            obs["actuators"] = physics.actuator_states()
+            obs.update(readings)
+            return obs
         obs = collections.OrderedDict()
         phi, theta, psi = physics.cardan_angles()
         obs["depth"] = np.array([physics.depth()])
@@ -514,8 +550,10 @@ def episode_steps(name: str) -> int:
     return int(math.ceil(limit / task.control_timestep - 1e-9))
 
 
-def _environment(task: PetrelTask, environment_kwargs):
-    physics = Physics.from_params(task.params, timestep=PHYSICS_TIMESTEP)
+def _environment(task: PetrelTask, environment_kwargs, **physics_kwargs):
+    """The dm-control Environment of ``task``; ``physics_kwargs`` go to
+    :meth:`Physics.from_params` (``environment``, ``actuator_dynamics``)."""
+    physics = Physics.from_params(task.params, timestep=PHYSICS_TIMESTEP, **physics_kwargs)
     kwargs = {"time_limit": task.time_limit, "control_timestep": task.control_timestep,
               "legacy_step": False}
     kwargs.update(environment_kwargs or {})
@@ -527,66 +565,76 @@ def _environment(task: PetrelTask, environment_kwargs):
 
 
 @SUITE.add("thrust", "paper")
-def pitch_step(wings=True, target_pitch=None, vehicle=None, random=None, environment_kwargs=None):
+def pitch_step(wings=True, target_pitch=None, vehicle=None, random=None, environment_kwargs=None,
+               *, sensors="true"):
     """Fig. 4. ``wings``: Y'a = 11 (True) or 4 (False)."""
     ya = paper.setting("wings_Ya" if wings else "no_wings_Ya")
     params = _vehicle(vehicle).with_overrides({"coefficients.Ya": ya})
-    task = PitchStep(params, random=random, wings=wings, target_pitch=target_pitch)
+    task = PitchStep(params, random=random, wings=wings, target_pitch=target_pitch,
+                     sensors=sensors)
     return _environment(task, environment_kwargs)
 
 
 @SUITE.add("glide", "paper")
-def helix_roll(target_diameter=None, vehicle=None, random=None, environment_kwargs=None):
+def helix_roll(target_diameter=None, vehicle=None, random=None, environment_kwargs=None, *,
+               sensors="true"):
     """Fig. 5: glide helix steered by the roll mass."""
-    task = Helix(_vehicle(vehicle), "roll", random=random, target_diameter=target_diameter)
+    task = Helix(_vehicle(vehicle), "roll", random=random, target_diameter=target_diameter,
+                 sensors=sensors)
     return _environment(task, environment_kwargs)
 
 
 @SUITE.add("glide", "paper")
-def helix_rudder(target_diameter=None, vehicle=None, random=None, environment_kwargs=None):
+def helix_rudder(target_diameter=None, vehicle=None, random=None, environment_kwargs=None, *,
+                 sensors="true"):
     """Fig. 6: glide helix steered by the rudders."""
-    task = Helix(_vehicle(vehicle), "rudder", random=random, target_diameter=target_diameter)
+    task = Helix(_vehicle(vehicle), "rudder", random=random, target_diameter=target_diameter,
+                 sensors=sensors)
     return _environment(task, environment_kwargs)
 
 
 @SUITE.add("glide", "lake")
-def profile(bottom=_PROFILE_DEPTH, vehicle=None, random=None, environment_kwargs=None):
+def profile(bottom=_PROFILE_DEPTH, vehicle=None, random=None, environment_kwargs=None, *,
+            sensors="true"):
     """Fig. 7: saw-tooth profiling between the surface and ``bottom`` m."""
-    task = Profile(_vehicle(vehicle), random=random, bottom=bottom)
+    task = Profile(_vehicle(vehicle), random=random, bottom=bottom, sensors=sensors)
     return _environment(task, environment_kwargs)
 
 
 @SUITE.add("thrust", "lake")
-def depth_hold(target_depth=_LAKE_DEPTH, vehicle=None, random=None, environment_kwargs=None):
+def depth_hold(target_depth=_LAKE_DEPTH, vehicle=None, random=None, environment_kwargs=None, *,
+               sensors="true"):
     """Fig. 8: depth keeping at about 1 m/s."""
-    task = DepthHold(_vehicle(vehicle), random=random, target_depth=target_depth)
+    task = DepthHold(_vehicle(vehicle), random=random, target_depth=target_depth,
+                     sensors=sensors)
     return _environment(task, environment_kwargs)
 
 
 @SUITE.add("thrust", "lake")
 def turning_circle(one_fin=False, target_diameter=_POOL_DIAMETER, vehicle=None, random=None,
-                   environment_kwargs=None):
+                   environment_kwargs=None, *, sensors="true"):
     """Fig. 9 swerve: 500 rev/min; ``one_fin`` halves the rudder effectiveness."""
     params = _vehicle(vehicle)
     if one_fin:
         c = params.coefficients
         params = params.with_overrides({f"coefficients.{k}": 0.5 * c[k] for k in ("Zdv", "Mdv", "Kdv")})
-    task = TurningCircle(params, random=random, one_fin=one_fin, target_diameter=target_diameter)
+    task = TurningCircle(params, random=random, one_fin=one_fin, target_diameter=target_diameter,
+                         sensors=sensors)
     return _environment(task, environment_kwargs)
 
 
 @SUITE.add("thrust", "lake")
-def waypoint(path=None, vehicle=None, random=None, environment_kwargs=None):
+def waypoint(path=None, vehicle=None, random=None, environment_kwargs=None, *, sensors="true"):
     """Fig. 9 navigation: A to B along a preset path, rudder once per second."""
     config = {} if path is None else {"path": path}
-    task = Waypoint(_vehicle(vehicle), random=random, **config)
+    task = Waypoint(_vehicle(vehicle), random=random, sensors=sensors, **config)
     return _environment(task, environment_kwargs)
 
 
 @SUITE.add("hybrid")
 def mode_switch(glide_depth=30.0, leg_length=200.0, vehicle=None, random=None,
-                environment_kwargs=None):
+                environment_kwargs=None, *, sensors="true"):
     """Glide down, thrust along a level leg, glide up."""
     task = ModeSwitch(_vehicle(vehicle), random=random, glide_depth=glide_depth,
-                      leg_length=leg_length)
+                      leg_length=leg_length, sensors=sensors)
     return _environment(task, environment_kwargs)

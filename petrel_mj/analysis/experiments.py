@@ -19,6 +19,7 @@ from petrel_mj.analysis.reference import ReferenceModel
 from petrel_mj.analysis.steady import SteadyState
 from petrel_mj.engine.model import DEFAULT_TIMESTEP
 from petrel_mj.engine.sim import Simulation
+from petrel_mj.environment import STILL, Environment
 from petrel_mj.params import CONTROL_NAMES, START_SURGE_SPEED, VehicleParams, load
 
 ENGINES = ("mujoco", "reference")
@@ -114,18 +115,38 @@ def run_experiment(name: str, *, params: VehicleParams | None = None, engine: st
 
 def simulate(params: VehicleParams, controls: Mapping[str, float], duration: float, *,
              engine: str = "mujoco", timestep: float | None = None, sample: float = 1.0,
-             u0: float = START_SURGE_SPEED, progress=None, stream: bool = False):
-    """Constant-control run from rest (surge u0) with either engine; rows of STATE_COLUMNS.
+             u0: float = START_SURGE_SPEED, progress=None, stream: bool = False,
+             environment: Environment | None = None, depth0: float = 0.0,
+             energy: bool = False, actuator_dynamics: bool | None = None):
+    """Constant-control run from rest (surge u0 through the water) with either engine; rows
+    of STATE_COLUMNS (and with ``energy`` the energy columns, MuJoCo only).
 
+    ``environment``: the water (default: the paper's still water); ``depth0``: start this
+    many metres below the surface (eta = -depth0). ``actuator_dynamics`` (MuJoCo only):
+    rate-limited bladder and internal masses; default: on with ``energy``, off otherwise.
     ``stream=True``: an iterator of the rows instead of an array; the MuJoCo engine then
     yields each row as it is simulated (:meth:`Simulation.stream`), so memory stays flat.
     """
+    if actuator_dynamics is None:
+        actuator_dynamics = energy
+    position = (0.0, -float(depth0), 0.0)
     if engine == "mujoco":
-        sim = Simulation(params, timestep=timestep or DEFAULT_TIMESTEP)
-        sim.reset(controls, u0=u0)
+        sim = Simulation(params, timestep=timestep or DEFAULT_TIMESTEP, environment=environment,
+                         energy=energy, actuator_dynamics=actuator_dynamics)
+        sim.reset(controls, u0=u0, position=position)
         return (sim.stream if stream else sim.run)(duration, sample, progress=progress)
     if engine == "reference":
-        rows = ReferenceModel(params, controls).simulate(duration, sample, u0=u0)
+        if energy or actuator_dynamics:
+            raise ValueError("the reference engine has quasi-static actuators and no energy "
+                             "meter: use engine 'mujoco' for energy and actuator dynamics")
+        env = environment if environment is not None else STILL
+        y0 = np.zeros(12)
+        y0[1] = position[1]
+        y0[6] = u0
+        if env.current is not None:
+            y0[6:9] += env.current.at(0.0, *position)  # level start: body axes are earth's
+        rows = ReferenceModel(params, controls, environment=env).simulate(duration, sample,
+                                                                         y0=y0)
         if progress is not None:
             progress(duration)
         return iter(rows) if stream else rows
