@@ -21,7 +21,12 @@ Measures:
   scene, and ``video_fps_end_to_end``: frames per second of ``petrel-mj video
   helix-rudder`` with its defaults, encoding included (scripts/bench_video.py);
 * ``study_sim_designs_per_min``: simulation-based designs (a 600 s glide with its
-  metrics) per minute on 2 workers (scripts/bench_rollout.py).
+  metrics) per minute on 2 workers (scripts/bench_rollout.py);
+* ``environment_step_ratio``: steps per second of the coupled model in an ocean (a current
+  sheared in depth and changing in time, 20 depths by 10 times; stratified water, 401
+  depths; the free surface on) over the same model in the paper's still water, dt 0.02 s,
+  implicitfast, 50 m down; interleaved, medians. The issue's bound is 0.85 (the
+  environment costs at most 15 % of the step rate).
 """
 from __future__ import annotations
 
@@ -42,6 +47,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from petrel_mj import Simulation  # noqa: E402
 from petrel_mj.analysis.experiments import EXPERIMENTS, simulate  # noqa: E402
 from petrel_mj.engine import hook  # noqa: E402
+from petrel_mj.environment import Current, Environment, Water  # noqa: E402
 from petrel_mj.params import load  # noqa: E402
 
 HELIX = EXPERIMENTS["helix-roll"]
@@ -69,6 +75,34 @@ def step_ratio(integrator: str, nsteps: int = 20000, repeats: int = 9) -> dict:
         hook.install()
     b, c = statistics.median(bare), statistics.median(coupled)
     return {"bare": b, "coupled": c, "ratio": c / b}
+
+
+def ocean() -> Environment:
+    """The benchmark's ocean: every part of the environment the hook evaluates each step."""
+    t = np.linspace(0.0, 3600.0, 10)
+    eta = np.linspace(-200.0, 0.0, 20)
+    values = np.zeros((10, 20, 1, 1, 3))
+    values[..., 0] = 0.2 * (1 + eta[None, :, None, None] / 200) * (1 + 0.1 * np.sin(t))[:, None, None, None]
+    values[..., 2] = 0.05
+    water = Water.linear(1020.0, 0.02, 9.81)
+    return Environment(current=Current(t, eta, np.zeros(1), np.zeros(1), values), water=water,
+                       surface=True)
+
+
+def environment_ratio(nsteps: int = 20000, repeats: int = 9) -> dict:
+    """Coupled steps per second in the benchmark's ocean and in still water, interleaved."""
+    sims = {"still": Simulation(load(), timestep=0.02),
+            "ocean": Simulation(load(), timestep=0.02, environment=ocean())}
+    rates = {name: [] for name in sims}
+    for _ in range(repeats):
+        for name, sim in sims.items():
+            sim.reset(HELIX.controls, position=(0.0, -50.0, 0.0))
+            t0 = time.perf_counter()
+            for _k in range(nsteps):
+                mujoco.mj_step(sim.model, sim.data)
+            rates[name].append(nsteps / (time.perf_counter() - t0))
+    still, sea = statistics.median(rates["still"]), statistics.median(rates["ocean"])
+    return {"still": still, "ocean": sea, "ratio": sea / still}
 
 
 def position_error(rows: np.ndarray, reference: np.ndarray) -> float:
@@ -115,6 +149,11 @@ def main():
         r = step_ratio(integrator, repeats=repeats)
         out[f"step_ratio_{integrator}"] = r["ratio"]
         say(f"{integrator:<14}{r['bare']:>14,.0f}{r['coupled']:>17,.0f}{r['ratio']:>8.3f}")
+
+    e = environment_ratio(repeats=repeats)
+    out["environment_step_ratio"] = e["ratio"]
+    say(f"{'in an ocean':<14}{e['still']:>14,.0f}{e['ocean']:>17,.0f}{e['ratio']:>8.3f}"
+        "   (still water / current, stratification and surface; coupled both)")
 
     h = helix(repeats=1 if args.quick else 3)
     out.update(helix2000_wall_s=h["wall"], helix2000_reference_wall_s=h["reference_wall"],
