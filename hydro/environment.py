@@ -181,7 +181,7 @@ def current_terms(env, nt, nz, ny, nx, t, xi, eta, zeta, xi_dot, eta_dot, zeta_d
     return c0, c1, c2, p0, p1, p2, m0, m1, m2
 
 
-@njit(**_JIT)
+@njit(inline="always", **_JIT)
 def ocean_wrench(u, v, w, p, q, r, up_x, up_y, up_z, eta, am_x, am_y, am_z, delta_b, n,
                  delta_h, delta_v, delta_r, buoyancy, c, env, sizes, viscous, propeller,
                  hydrostatic):

@@ -32,7 +32,7 @@ from petrel_mj.hydro.layout import (D, KB, KDV, KN, KP, KQ, L, LB, MB, MDV, MP, 
 _JIT = dict(cache=True, nogil=True)
 
 
-@njit(**_JIT)
+@njit(inline="always", **_JIT)
 def flow_angles(u, v, w):
     """Return (V, alpha, beta): speed in m/s, angle of attack and sideslip in rad.
 
@@ -50,7 +50,7 @@ def flow_angles(u, v, w):
     return V, alpha, math.asin(s)
 
 
-@njit(**_JIT)
+@njit(inline="always", **_JIT)
 def viscous_wrench(u, v, w, p, q, r, delta_h, delta_v, c):
     """Viscous hydrodynamic force and moment F_HV, M_HV (paper eq. after (7)).
 
@@ -92,25 +92,25 @@ def viscous_wrench(u, v, w, p, q, r, delta_h, delta_v, c):
     return X, Y, Z, K, M, N
 
 
-@njit(**_JIT)
+@njit(inline="always", **_JIT)
 def propeller_thrust(n, c):
     """Propeller thrust X'n rho n|n| D^4 in N along body x, for speed n in rev/s."""
     return c[XN] * c[RHO] * n * abs(n) * c[D] ** 4
 
 
-@njit(**_JIT)
+@njit(inline="always", **_JIT)
 def propeller_torque(n, c):
     """Propeller torque K'n rho n|n| D^5 in N m about body x, for speed n in rev/s."""
     return c[KN] * c[RHO] * n * abs(n) * c[D] ** 5
 
 
-@njit(**_JIT)
+@njit(inline="always", **_JIT)
 def propeller_wrench(n, c):
     """Propeller thrust F_T and torque M_T for speed n in rev/s (paper frame, N and N m)."""
     return propeller_thrust(n, c), 0.0, 0.0, propeller_torque(n, c), 0.0, 0.0
 
 
-@njit(**_JIT)
+@njit(inline="always", **_JIT)
 def hydrostatic_wrench(up_x, up_y, up_z, buoyancy, delta_b, c):
     """Buoyancy B at the CB and bladder net buoyancy dB at (l_b, 0, 0).
 
@@ -125,7 +125,7 @@ def hydrostatic_wrench(up_x, up_y, up_z, buoyancy, delta_b, c):
             0.0, -lb * delta_b * up_z, lb * delta_b * up_y)
 
 
-@njit(**_JIT)
+@njit(inline="always", **_JIT)
 def replay_yaw_couple(delta_r, up_x, c):
     """The extra yaw moment (about body y, N m) of the paper's Fig. 5 replay switch.
 
@@ -141,7 +141,7 @@ def replay_yaw_couple(delta_r, up_x, c):
     return (1.0 - c[YAW_SIGN]) * c[ROLL_ARM_WEIGHT] * math.sin(delta_r) * up_x
 
 
-@njit(**_JIT)
+@njit(inline="always", **_JIT)
 def hydro_wrench(u, v, w, p, q, r, up_x, up_y, up_z, delta_b, n, delta_h, delta_v, delta_r,
                  buoyancy, c, viscous, propeller, hydrostatic):
     """Sum of the enabled terms: viscous, propeller, hydrostatic (paper frame).
