@@ -71,6 +71,27 @@ def test_the_hulls_block_is_refactored_exactly_as_a_whole_refactorisation():
         assert np.allclose(data.qacc, ref_qacc, rtol=1e-10, atol=1e-12)
 
 
+def test_a_full_added_mass_matrix_is_added_exactly():
+    """The paper's M_A has a diagonal linear block, which the hook adds by a shorter sum; any
+    symmetric M_A (here a random positive definite one, set in the block in place) takes the
+    general path, and both equal T^T M_A T factored whole."""
+    sim, states = _states(8, implicit_damping=False)
+    model = copy.deepcopy(sim.model)
+    rng = np.random.default_rng(7)
+    g = rng.normal(size=(6, 6))
+    full = g @ g.T + 6 * np.eye(6)
+    model.numeric_data[hook.H_MA:hook.H_MA + 36] = full.reshape(36)
+    assert full[0, 1] != 0.0  # the general path
+    for x in states:
+        data = mujoco.MjData(model)
+        mujoco.mj_setState(model, data, x, KIND)
+        mujoco.mj_forward(model, data)
+        ref = _reference(model, x)
+        scale = np.abs(ref.qLD).max()
+        assert np.allclose(data.M, ref.M, rtol=1e-14, atol=1e-13 * scale)
+        assert np.abs(data.qLD - ref.qLD).max() <= 1e-12 * scale
+
+
 def _dense(model, M):
     out = np.zeros((model.nv, model.nv))
     mujoco.mju_sparse2dense(out, M, model.M_rownnz, model.M_rowadr, model.M_colind)

@@ -767,18 +767,30 @@ def _augment_mass_matrix(block, A, extra, r00, r01, r02, r10, r11, r12, r20, r21
     R[6], R[7], R[8] = r20, r21, r22
     for i in range(3):
         for j in range(3):
-            t = 0.0
             a12 = 0.0
             for k in range(3):
-                t += R[3 * i + k] * A[6 * k + j]
                 a12 += R[3 * i + k] * A[6 * k + 3 + j]
-            T[3 * i + j] = t + R[3 * i + j] * extra[j]  # R (A11 + diag(extra[:3]))
             S[6 * (3 + j) + i] = a12  # (R A12)[i, j] = B[i, 3 + j] = B[3 + j, i]
+        for j in range(i + 1):
             S[6 * (3 + i) + 3 + j] = A[6 * (3 + i) + 3 + j] + (extra[3 + i] if i == j else 0.0)
-    for i in range(3):
-        for j in range(i + 1):  # (R A11 R^T)[i, j], lower triangle
-            S[6 * i + j] = (T[3 * i] * R[3 * j] + T[3 * i + 1] * R[3 * j + 1]
-                            + T[3 * i + 2] * R[3 * j + 2])
+    if A[1] == 0.0 and A[2] == 0.0 and A[8] == 0.0:
+        # A11 diagonal (the paper's M_A is): R diag(a) R^T = sum_k a_k r_k r_k^T
+        a0, a1, a2 = A[0] + extra[0], A[7] + extra[1], A[14] + extra[2]
+        for i in range(3):
+            for j in range(i + 1):
+                S[6 * i + j] = (a0 * R[3 * i] * R[3 * j] + a1 * R[3 * i + 1] * R[3 * j + 1]
+                                + a2 * R[3 * i + 2] * R[3 * j + 2])
+    else:
+        for i in range(3):
+            for j in range(3):
+                t = 0.0
+                for k in range(3):
+                    t += R[3 * i + k] * A[6 * k + j]
+                T[3 * i + j] = t + R[3 * i + j] * extra[j]  # R (A11 + diag(extra[:3]))
+        for i in range(3):
+            for j in range(i + 1):  # (R A11 R^T)[i, j], lower triangle
+                S[6 * i + j] = (T[3 * i] * R[3 * j] + T[3 * i + 1] * R[3 * j + 1]
+                                + T[3 * i + 2] * R[3 * j + 2])
     k = 0
     for i in range(6):
         for j in range(i + 1):
