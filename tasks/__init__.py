@@ -5,7 +5,7 @@
     timestep = env.reset()
 
 ``tasks.ALL`` lists the names; ``tasks.TAGS`` groups them (paper, lake, glide, thrust,
-hybrid). ``import petrel_mj.tasks`` also registers Gymnasium ids ``petrel_mj/<Name>-v0`` when
+hybrid, ocean). ``import petrel_mj.tasks`` also registers Gymnasium ids ``petrel_mj/<Name>-v0`` when
 gymnasium is installed (extra ``gym``).
 """
 from __future__ import annotations
@@ -17,9 +17,11 @@ import petrel_mj  # noqa: F401  (sets the rendering backend before dm_control is
 from petrel_mj.tasks.physics import DivergedError, Physics
 from petrel_mj.tasks.sensors import SENSOR_MODES
 from petrel_mj.tasks.suite import SUITE
+from petrel_mj.tasks import transit as _transit  # noqa: F401  (registers the transit task)
 
 ALL = tuple(SUITE.keys())
-TAGS = {tag: tuple(SUITE.tagged(tag).keys()) for tag in ("paper", "lake", "glide", "thrust", "hybrid")}
+TAGS = {tag: tuple(SUITE.tagged(tag).keys())
+        for tag in ("paper", "lake", "glide", "thrust", "hybrid", "ocean")}
 
 
 #: arguments of every task function that are not task options (``load`` takes them apart)

@@ -15,9 +15,12 @@ from petrel_mj import paper
 from petrel_mj.analysis.equilibrium import eq11_speed
 from petrel_mj.analysis.experiments import EXPERIMENTS
 from petrel_mj.analysis.steady import pitch_response
+from petrel_mj.engine.model import actuator_rates
 from petrel_mj.params import bladder_dB, mass_properties
+from petrel_mj.tasks.sensors import SURFACE_DEPTH
 from petrel_mj.tasks.suite import (DepthHold, Helix, ModeSwitch, PitchStep, Profile, TurnEstimator,
                                    TurningCircle, Waypoint, horizontal, wrap_angle)
+from petrel_mj.tasks.transit import Transit
 
 
 def pitch_feedforward(params, theta, speed):
@@ -327,6 +330,190 @@ class ModeSwitchBaseline(Controller):
                 "glide_up_score": scores[2], "legs_done": self.task.leg + 1}
 
 
+class TransitBaseline(Controller):
+    """Saw-tooth glide (or thrust, or both) to the transit task's waypoints, crabbing into the
+    current (:mod:`petrel_mj.tasks.transit`).
+
+    Navigation reads the task's observations (``waypoint_distance``, ``waypoint_bearing``,
+    ``current``, ``heading``, ``depth``, ``surfaced``): the true state with
+    ``sensors="true"``; the GPS fix + dead reckoning, the current estimated from successive
+    fixes and the sensors' heading and depth with ``sensors="realistic"``. The thrust depth
+    law reads the full state, as :class:`DepthHoldBaseline` does.
+
+    Heading: steer the velocity over ground at the active waypoint. Desired heading =
+    bearing - crab, crab = asin(c_perp / V) clipped to +-``max_crab`` rad, c_perp the
+    current across the line to the waypoint (left positive) and V the mode's mean horizontal
+    speed through the water (``glide_speed``, ``cruise_speed``); rudder delta_v =
+    ``k_psi`` x heading error - ``k_r`` x psi_dot, psi_dot from successive headings smoothed
+    over 3 s (the AHRS's gyro noise through k_r would beat the rudder, and spend its
+    energy, at every step). ``compensate=False`` steers at the bearing (pure pursuit, the
+    current uncorrected). The roll pendulum stays at 0.
+
+    * glide: propeller off. Dive with dB = -``glide_buoyancy`` (default the lake trial's
+      500 cc, 5.0 N), climb with +; the pitch mass follows the bladder's actual sign
+      (+-``glide_shift`` m, forward when heavy, about 29 deg of pitch; proportional within
+      1 N of neutral), so the vehicle never glides backwards through a turn. The climb is
+      commanded a lead before ``dive_depth``: the depth still lost while the pump brings the
+      bladder to neutral, (2/3) x depth rate x time to neutral. Near the surface (the same
+      lead, to ``surface_buoyancy``) the bladder goes to +``surface_buoyancy`` N and, above
+      ``level_depth`` m, the pitch mass to the middle, so the vehicle floats level with its
+      antenna out (nose-up it floats too deep); at the surface (a GPS fix) it dives again.
+    * thrust: propeller at ``cruise_n`` rev/s (6.8, about 1 m/s, as in depth_hold), bladder
+      and pitch mass neutral, depth ``cruise_depth`` m (at most dive_depth) held by
+      :class:`DepthLaw` on the elevator. With realistic sensors (a ``gps_age`` observation)
+      it goes up for a fix when the last one is ``fix_interval`` s old, or when dead
+      reckoning puts it within half the accept radius of a waypoint the task has not
+      counted; with true sensors it knows where it is and stays down.
+    * hybrid: glide while the glide's predicted speed over ground along the line to the
+      waypoint, glide_speed cos(crab) + c_along, is at least ``hybrid_threshold`` m/s; below
+      it (the current would stop the glider or push it back) the propeller goes on and the
+      vehicle flies as in thrust mode, until the prediction is 0.05 m/s above the threshold.
+      (A propelled saw-tooth would pay the pump at every tooth on top of the propeller.)
+
+    ``metrics()``: reached (0/1), distance_m (route progress: route length - the distance
+    still to go along the route; negative when pushed back), energy_J, range_per_energy_m_per_kJ
+    (distance_m per kJ), time_s, surfacings (arrivals at the surface, the launch's included),
+    max_depth_m, max_cross_track_m (from the active leg's line) and propeller_time_s.
+    """
+
+    def __init__(self, env, compensate=True, glide_buoyancy=None, glide_shift=0.06,
+                 surface_buoyancy=1.0, glide_speed=0.35, cruise_n=6.8, cruise_speed=1.0,
+                 cruise_depth=10.0, hybrid_threshold=0.15, max_crab=1.2, k_psi=1.5, k_r=10.0,
+                 level_depth=1.5, fix_interval=600.0):
+        self.compensate = compensate
+        self.glide_buoyancy = (bladder_dB(env.task.params, paper.setting("lake_bladder_volume"))
+                               if glide_buoyancy is None else glide_buoyancy)
+        self.glide_shift, self.surface_buoyancy = glide_shift, surface_buoyancy
+        self.glide_speed, self.cruise_n, self.cruise_speed = glide_speed, cruise_n, cruise_speed
+        self.hybrid_threshold, self.max_crab = hybrid_threshold, max_crab
+        self.k_psi, self.k_r, self.level_depth = k_psi, k_r, level_depth
+        self.mode = env.task.config["mode"]
+        self.dive_depth = env.task.config["dive_depth"]
+        self.cruise_depth = min(cruise_depth, self.dive_depth)
+        self.fix_interval = fix_interval
+        self.law = DepthLaw(env.task.params, self.cruise_depth)
+        self.pump_rate = actuator_rates(env.task.params)["dB"]  # N/s
+        super().__init__(env)
+
+    def reset(self):
+        super().reset()
+        self.phase = "surface"  # the launch: floating up for the first fix
+        self.surfacings = 0
+        self.deep = True  # below 2 m since the last surfacing (a new one counts)
+        self.propeller = False
+        self.propeller_time = 0.0
+        self.want_fix = False  # propelled: heading up for a GPS fix
+        self.max_depth = 0.0
+        self.max_cross_track = 0.0
+        self.last_depth = None
+        self.depth_rate = 0.0  # m/s, positive down, from successive depth readings
+        self.last_heading = None
+        self.turn_rate = 0.0  # rad/s, from successive heading readings
+        self.crabs = []
+
+    # -- laws ------------------------------------------------------------------------------
+    def steering(self, obs, speed):
+        """(rudder angle, crab angle, along-track current, across-track current)."""
+        c, s = obs["waypoint_bearing"]
+        bearing = math.atan2(s, c)  # of the waypoint, from the heading, left positive
+        ahead, left = obs["current"]
+        along = ahead * c + left * s
+        across = -ahead * s + left * c
+        limit = math.sin(self.max_crab)
+        crab = math.asin(float(np.clip(across / max(speed, 1e-6), -limit, limit)))
+        error = wrap_angle(bearing - crab) if self.compensate else bearing
+        dv = self.k_psi * error - self.k_r * self.turn_rate
+        return float(np.clip(dv, -math.pi / 4, math.pi / 4)), crab, along, across
+
+    def glide(self, obs, dt):
+        """(dB, dlp) of the saw-tooth state machine."""
+        depth = float(obs["depth"][0])
+        bladder = float(obs["actuators"][0])
+        b = self.glide_buoyancy
+        if self.phase == "dive":
+            lead = 2.0 / 3.0 * max(self.depth_rate, 0.0) * max(-bladder, 0.0) / self.pump_rate
+            if depth >= self.dive_depth - lead:
+                self.phase = "climb"
+        elif self.phase == "climb":
+            excess = max(bladder - self.surface_buoyancy, 0.0)
+            lead = 2.0 / 3.0 * max(-self.depth_rate, 0.0) * excess / self.pump_rate
+            if depth <= SURFACE_DEPTH + lead:
+                self.phase = "surface"
+        if self.phase == "surface" and obs["surfaced"][0] > 0.5:
+            self.phase = "dive"  # the fix is taken: down again
+        target = {"dive": -b, "climb": b, "surface": self.surface_buoyancy}[self.phase]
+        if self.phase == "surface" and depth < self.level_depth:
+            return target, 0.0  # level: floating nose-up would keep the antenna under
+        return target, self.glide_shift * float(np.clip(-bladder / 1.0, -1.0, 1.0))
+
+    def thrust(self, obs, dv):
+        """The thrust-mode action: propeller on, bladder and pitch mass neutral, depth law
+        (to the surface while a fix is wanted)."""
+        if "gps_age" in obs:  # realistic sensors: the position drifts without fixes
+            arrived = obs["waypoint_distance"][0] < 0.5 * self.task.config["accept_radius"]
+            if obs["gps_age"][0] >= self.fix_interval or arrived:
+                self.want_fix = True
+            if obs["surfaced"][0] > 0.5:
+                self.want_fix = False
+        self.law.target = 0.0 if self.want_fix else self.cruise_depth
+        dh = float(np.clip(self.law(self.physics), -math.pi / 4, math.pi / 4))
+        return np.array([0.0, 0.0, 0.0, self.cruise_n, dh, dv])
+
+    def __call__(self, timestep):
+        self.record()
+        obs = timestep.observation
+        task, dt = self.task, self.task.control_timestep
+        depth = float(obs["depth"][0])
+        if self.last_depth is not None:
+            rate = (depth - self.last_depth) / dt
+            self.depth_rate += min(1.0, dt / 5.0) * (rate - self.depth_rate)
+        self.last_depth = depth
+        c, s = obs["heading"]
+        heading = math.atan2(s, c)
+        if self.last_heading is not None:  # the heading's rate, smoothed: the AHRS's rate
+            rate = wrap_angle(heading - self.last_heading) / dt  # gyro is too noisy for k_r
+            self.turn_rate += min(1.0, dt / 3.0) * (rate - self.turn_rate)
+        self.last_heading = heading
+        true_depth = self.physics.depth()
+        self.max_depth = max(self.max_depth, true_depth)
+        self.max_cross_track = max(self.max_cross_track, abs(task.cross_track(self.physics)))
+        if obs["surfaced"][0] > 0.5 and self.deep:
+            self.surfacings += 1
+            self.deep = False
+        elif true_depth > 2.0:
+            self.deep = True
+        if self.mode == "hybrid":
+            _, crab, along, _ = self.steering(obs, self.glide_speed)
+            predicted = self.glide_speed * math.cos(crab) + along  # the glide's, over ground
+            if predicted < self.hybrid_threshold:
+                self.propeller = True
+            elif predicted > self.hybrid_threshold + 0.05 and self.propeller:
+                self.propeller = False
+                self.phase = "dive" if depth < 0.5 * self.dive_depth else "climb"
+        propelled = self.mode == "thrust" or self.propeller
+        dv, crab, _, _ = self.steering(obs, self.cruise_speed if propelled else self.glide_speed)
+        self.crabs.append(crab)
+        if propelled:
+            self.propeller_time += dt
+            return self.thrust(obs, dv)
+        db, dlp = self.glide(obs, dt)
+        # action order: dB, dlp, delta_r, n, delta_h, delta_v
+        return np.array([db, dlp, 0.0, 0.0, 0.0, dv])
+
+    def metrics(self):
+        task, p = self.task, self.physics
+        distance = task.progress(p)
+        energy = float(p.meter.energy)
+        return {"reached": int(task.reached), "distance_m": distance, "energy_J": energy,
+                "range_per_energy_m_per_kJ": distance / (energy / 1000.0) if energy > 0 else 0.0,
+                "time_s": float(p.data.time), "surfacings": self.surfacings,
+                "max_depth_m": self.max_depth, "max_cross_track_m": self.max_cross_track,
+                "propeller_time_s": self.propeller_time}
+
+    def reference(self):
+        return "target", {"reached": 1, "distance_m": self.task.route_length}
+
+
 BASELINES = {
     PitchStep: PitchStepBaseline,
     Helix: HelixBaseline,
@@ -335,6 +522,7 @@ BASELINES = {
     DepthHold: DepthHoldBaseline,
     Waypoint: WaypointBaseline,
     ModeSwitch: ModeSwitchBaseline,
+    Transit: TransitBaseline,
 }
 
 

@@ -34,6 +34,9 @@ from petrel_mj.tasks.physics import Physics
 from petrel_mj.tasks.sensors import NavigationSensors, check_mode
 
 SUITE = containers.TaggedTasks()
+#: the classes of the tasks that live in a module of their own and register themselves in
+#: SUITE there (``transit``: :mod:`petrel_mj.tasks.transit`), by task name
+TASK_CLASSES: dict[str, type] = {}
 PHYSICS_TIMESTEP = 0.02  # s
 _THRUST_RPM = paper.printed_setting("thrust_rpm").value  # rev/min (Fig. 4)
 _POOL_RPM = paper.printed_setting("pool_rpm").value  # rev/min (Fig. 9)
@@ -545,7 +548,7 @@ def episode_steps(name: str) -> int:
     control step, from the task classes (no physics is built)."""
     task = {"pitch_step": PitchStep, "helix_roll": Helix, "helix_rudder": Helix,
             "turning_circle": TurningCircle, "profile": Profile, "depth_hold": DepthHold,
-            "waypoint": Waypoint, "mode_switch": ModeSwitch}[name]
+            "waypoint": Waypoint, "mode_switch": ModeSwitch}.get(name) or TASK_CLASSES[name]
     limit = task.TIME_LIMITS[name.removeprefix("helix_")] if task is Helix else task.time_limit
     return int(math.ceil(limit / task.control_timestep - 1e-9))
 

@@ -27,7 +27,7 @@ from petrel_mj.analysis.steady import pitch_response
 from petrel_mj.tasks import controllers
 
 EXPECTED_TASKS = {"pitch_step", "helix_roll", "helix_rudder", "profile", "depth_hold",
-                  "turning_circle", "waypoint", "mode_switch"}
+                  "turning_circle", "waypoint", "mode_switch", "transit"}
 ROLLOUT_STEPS = 200
 POOL_DIAMETER_M = 40.0  # Fig. 9 swerve test, one fin wet
 
