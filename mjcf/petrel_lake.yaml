@@ -101,3 +101,43 @@ servos:
   appendage_mass: {value: 0.05, unit: kg, source: "choice: mass of each fin and of the propeller, taken out of m_h"}
   appendage_size: {value: 0.1, unit: m, source: "choice: each appendage has the inertia of a cube of this edge, m a^2 / 6: negligible next to the hull, but not zero"}
   joint_pad: {value: 0.05, unit: "-", source: "choice: each servo joint travels this fraction of its Table I range beyond either end, so the joint limits never engage"}
+
+# The pressure hull as the free surface and seawater see it (docs/environment.md). The paper
+# gives no hull diameter: the radius is that of a circle of the reference area S. Zero
+# compressibility and thermal expansion keep the displaced volume, and so the paper's replays,
+# as they are.
+hull:
+  radius: {value: 0.138, unit: m, source: "choice: a circle of Table II's reference area S = 0.06 m^2"}
+  length: {value: 3.19, unit: m, source: "choice: Table II's reference length L; the free surface cuts the hull at stations along it"}
+  compressibility: {value: 0.0, unit: 1/Pa, source: "choice: 0 keeps the paper's replays; an aluminium glider hull is about 3e-10 1/Pa, Seaglider's is matched to seawater, about 4.4e-10 1/Pa (Eriksen et al. 2001)"}
+  thermal_expansion: {value: 0.0, unit: 1/K, source: "choice: 0 keeps the paper's replays; aluminium 6061 is 7e-5 1/K (volumetric, 3 x 2.3e-5)"}
+  reference_temperature: {value: 20.0, unit: degC, source: "choice: the temperature at which the displaced volume is the nominal one"}
+
+# Actuator rate limits, efficiencies and the hotel load (docs/environment.md#energy). They act
+# only when a run asks for actuator dynamics or energy; the paper's replays keep instant
+# actuators.
+power:
+  pump_rate: {value: 10.0, unit: cc/s, source: "choice: a glider buoyancy pump moves about 5 to 20 cc/s (the lake trial's 500 cc in under a minute)"}
+  pump_efficiency: {value: 0.5, unit: "-", source: "choice: hydraulic pump and motor together"}
+  pitch_speed: {value: 0.01, unit: m/s, source: "choice: a lead-screw battery shift, the +-0.2 m travel in 40 s"}
+  roll_speed: {value: 0.2, unit: rad/s, source: "choice: a geared roll motor, the +-90 degree travel in about 16 s"}
+  motor_efficiency: {value: 0.5, unit: "-", source: "choice: small geared DC motors"}
+  propeller_efficiency: {value: 0.5, unit: "-", source: "choice: motor and shaft seal, shaft power over electrical power"}
+  hotel: {value: 1.0, unit: W, source: "choice: computer, sensors and radio of a glider, about 0.5 to 2 W"}
+
+# Navigation sensors of the tasks' sensors="realistic" option (docs/environment.md#sensors):
+# white noise (standard deviation), a constant bias drawn once per episode with this standard
+# deviation (the heading and DVL biases) or fixed (the depth bias), and the update rate.
+sensors:
+  depth_noise: {value: 0.05, unit: m, source: "choice: a 0.1 % full-scale pressure sensor of 50 m"}
+  depth_bias: {value: 0.0, unit: m, source: "choice: a calibrated sensor"}
+  depth_rate: {value: 1.0, unit: Hz, source: "choice: the lake trials' 1 s sampling (Fig. 7)"}
+  attitude_noise: {value: 0.005, unit: rad, source: "choice: about 0.3 degrees, a MEMS attitude and heading reference"}
+  heading_bias: {value: 0.02, unit: rad, source: "choice: about 1 degree of magnetic compass error"}
+  ahrs_rate: {value: 10.0, unit: Hz, source: "choice: a MEMS attitude and heading reference"}
+  dvl_noise: {value: 0.01, unit: m/s, source: "choice: a small 600 kHz Doppler velocity log"}
+  dvl_bias: {value: 0.002, unit: m/s, source: "choice: a small 600 kHz Doppler velocity log"}
+  dvl_range: {value: 30.0, unit: m, source: "choice: bottom-lock altitude of a small 600 kHz Doppler velocity log"}
+  dvl_rate: {value: 1.0, unit: Hz, source: "choice: a small 600 kHz Doppler velocity log"}
+  gps_noise: {value: 3.0, unit: m, source: "choice: a consumer GPS fix"}
+  gps_rate: {value: 1.0, unit: Hz, source: "choice: a consumer GPS fix, taken only while the antenna is above the surface"}

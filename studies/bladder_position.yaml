@@ -34,6 +34,9 @@ metrics:
 
 sampler: {kind: grid}
 
+# energy_per_km (hydro.power.electrical_power): hotel_W and the efficiencies override the
+# vehicle's power section (mjcf/petrel.yaml: power.hotel, ...); depth_m and
+# pitch_energy_J_per_m are the study's own.
 power:
   hotel_W: 1.0                  # W, electronics
   propeller_efficiency: 0.3     # - (unused: no thrust)

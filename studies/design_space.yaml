@@ -31,6 +31,9 @@ metrics:
 sampler: {kind: lhs, samples: 200, seed: 1}
 objectives: {energy_per_km: minimize, turning_diameter: minimize}
 
+# energy_per_km (hydro.power.electrical_power): hotel_W and the efficiencies override the
+# vehicle's power section (mjcf/petrel.yaml: power.hotel, ...); depth_m and
+# pitch_energy_J_per_m are the study's own.
 power:
   hotel_W: 1.0                 # W
   propeller_efficiency: 0.3    # -

@@ -29,6 +29,7 @@ from dm_control.utils import containers, rewards
 from dm_env import specs
 
 from petrel_mj import frames, paper
+from petrel_mj.environment import Environment
 from petrel_mj.params import CONTROL_NAMES, VehicleParams, load as load_vehicle
 from petrel_mj.tasks.physics import Physics
 from petrel_mj.tasks.sensors import NavigationSensors, check_mode
@@ -352,7 +353,9 @@ class Profile(PetrelTask):
     actuated = ("dB", "dlp")
     control_timestep = 1.0
     time_limit = 800.0
-    defaults = {"bottom": _PROFILE_DEPTH, "surface": 0.5}
+    # the climb turns 1 m down: at the free surface a climbing glider floats nose-up with its
+    # centre of buoyancy about 0.8 m down (its nose out of the water)
+    defaults = {"bottom": _PROFILE_DEPTH, "surface": 1.0}
 
     def get_observation(self, physics):
         obs = self.common_observations(physics)
@@ -553,6 +556,12 @@ def episode_steps(name: str) -> int:
     return int(math.ceil(limit / task.control_timestep - 1e-9))
 
 
+#: the water of the lake trials and the pool (Figs. 7 to 9) and of missions: the free surface
+#: at eta = 0, so that a vehicle that climbs to it floats there (the paper's replays of
+#: Figs. 4 to 6 keep its unbounded water)
+LAKE = Environment(surface=True)
+
+
 def _environment(task: PetrelTask, environment_kwargs, **physics_kwargs):
     """The dm-control Environment of ``task``; ``physics_kwargs`` go to
     :meth:`Physics.from_params` (``environment``, ``actuator_dynamics``)."""
@@ -601,7 +610,7 @@ def profile(bottom=_PROFILE_DEPTH, vehicle=None, random=None, environment_kwargs
             sensors="true"):
     """Fig. 7: saw-tooth profiling between the surface and ``bottom`` m."""
     task = Profile(_vehicle(vehicle), random=random, bottom=bottom, sensors=sensors)
-    return _environment(task, environment_kwargs)
+    return _environment(task, environment_kwargs, environment=LAKE)
 
 
 @SUITE.add("thrust", "lake")
@@ -610,7 +619,7 @@ def depth_hold(target_depth=_LAKE_DEPTH, vehicle=None, random=None, environment_
     """Fig. 8: depth keeping at about 1 m/s."""
     task = DepthHold(_vehicle(vehicle), random=random, target_depth=target_depth,
                      sensors=sensors)
-    return _environment(task, environment_kwargs)
+    return _environment(task, environment_kwargs, environment=LAKE)
 
 
 @SUITE.add("thrust", "lake")
@@ -623,7 +632,7 @@ def turning_circle(one_fin=False, target_diameter=_POOL_DIAMETER, vehicle=None, 
         params = params.with_overrides({f"coefficients.{k}": 0.5 * c[k] for k in ("Zdv", "Mdv", "Kdv")})
     task = TurningCircle(params, random=random, one_fin=one_fin, target_diameter=target_diameter,
                          sensors=sensors)
-    return _environment(task, environment_kwargs)
+    return _environment(task, environment_kwargs, environment=LAKE)
 
 
 @SUITE.add("thrust", "lake")
@@ -631,7 +640,7 @@ def waypoint(path=None, vehicle=None, random=None, environment_kwargs=None, *, s
     """Fig. 9 navigation: A to B along a preset path, rudder once per second."""
     config = {} if path is None else {"path": path}
     task = Waypoint(_vehicle(vehicle), random=random, sensors=sensors, **config)
-    return _environment(task, environment_kwargs)
+    return _environment(task, environment_kwargs, environment=LAKE)
 
 
 @SUITE.add("hybrid")
@@ -640,4 +649,4 @@ def mode_switch(glide_depth=30.0, leg_length=200.0, vehicle=None, random=None,
     """Glide down, thrust along a level leg, glide up."""
     task = ModeSwitch(_vehicle(vehicle), random=random, glide_depth=glide_depth,
                       leg_length=leg_length, sensors=sensors)
-    return _environment(task, environment_kwargs)
+    return _environment(task, environment_kwargs, environment=LAKE)

@@ -378,13 +378,20 @@ def test_every_stated_bound_is_enforced(path):
     assert f"{high:g}" in str(info.value)
 
 
+#: bounds that are physical limits, not generous margins: an efficiency is at most 1, and
+#: water is liquid below 100 degC
+PHYSICAL_BOUNDS = {"power.pump_efficiency", "power.motor_efficiency",
+                   "power.propeller_efficiency", "hull.reference_temperature"}
+
+
 def test_the_shipped_vehicle_lies_well_inside_its_bounds():
     params = load()
     for path, (unit, low, high) in parameter_bounds().items():
         section, key = path.split(".")
         value = params.raw[section][key]["value"]
         for x in (value if isinstance(value, list) else [value]):
-            assert low <= x <= high and (x == 0 or abs(x) <= high / 10), (path, x)
+            assert low <= x <= high, (path, x)
+            assert path in PHYSICAL_BOUNDS or x == 0 or abs(x) <= high / 10, (path, x)
 
 
 # ------------------------------------------------------------------ the reader itself

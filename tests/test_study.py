@@ -16,7 +16,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from petrel_mj.hydro import propeller_thrust
 from petrel_mj.studies import metrics as M
 from petrel_mj.studies.samplers import design_sequence
 from petrel_mj.studies.spec import StudyError, load_study
@@ -335,20 +334,191 @@ def test_eq12_inverse_and_full_model_glide(params):
     assert state.nu[0] == pytest.approx(u, rel=1e-8)
 
 
+def _shaft_power(params, n):
+    """|Q 2 pi n| of the propeller at n rev/s, Q = K'n rho n|n| D^5, from the vehicle's numbers."""
+    return abs(params.coefficients["Kn"] * params.rho * n * abs(n) * params.D ** 5 * 2 * math.pi * n)
+
+
 def test_energy_model_by_hand(params):
     power = {"hotel_W": 2.0, "propeller_efficiency": 0.5, "pump_efficiency": 0.25, "depth_m": 100.0,
              "pitch_energy_J_per_m": 0.0}
-    # glide: +-5 N, 0.3 m/s horizontal, 0.1 m/s vertical, both legs
+    # glide: +-5 N, 0.3 m/s horizontal, 0.1 m/s vertical, both legs; the pump moves
+    # 10 N / (rho g) of oil out against rho g 100 m at the bottom: 10 N x 100 m / 0.25
     legs = [(-5.0, 0.3, -0.1), (5.0, 0.3, 0.1)]
     e_cycle = 10.0 * 100.0 / 0.25 + 2.0 * 2000.0  # pump J + hotel J over 2 x 1000 s
-    assert M.glide_energy_wh_per_km(power, legs) == pytest.approx(e_cycle / 600.0 * 1000 / 3600)
+    assert M.glide_energy_wh_per_km(power, params, legs) == pytest.approx(e_cycle / 600.0 * 1000 / 3600)
     deeper = dict(power, depth_m=400.0)
-    assert M.glide_energy_wh_per_km(deeper, legs) == pytest.approx(M.glide_energy_wh_per_km(power, legs))
-    # thrust: (hotel + T V / eta) / V
+    assert M.glide_energy_wh_per_km(deeper, params, legs) == pytest.approx(
+        M.glide_energy_wh_per_km(power, params, legs))
+    # thrust: (hotel + |Q 2 pi n| / eta) / V_h. Before, the propeller term was the thrust
+    # power T V / eta (T = X'n rho n|n| D^4); energy_per_km now takes the propeller's shaft
+    # power from the one power formula, hydro.power.electrical_power, as the energy meter does.
     n = 10.0
-    thrust = propeller_thrust(n, params.hydro_vector())
-    expected = (2.0 + thrust * 1.0 / 0.5) / 1.0 * 1000 / 3600
-    assert M.thrust_energy_wh_per_km(power, params, n, 1.0, 1.0) == pytest.approx(expected)
+    expected = (2.0 + _shaft_power(params, n) / 0.5) / 1.0 * 1000 / 3600
+    assert M.thrust_energy_wh_per_km(power, params, n, 1.0) == pytest.approx(expected, rel=1e-12)
+    assert M.thrust_energy_wh_per_km(power, params, -n, 1.0) == pytest.approx(expected, rel=1e-12)
+
+
+CRUISE = {"controls": {"n": 13.333333333333334}}
+
+
+def test_thrust_energy_of_a_trim_is_the_shaft_power_over_the_horizontal_speed(params):
+    """A thrust trim's energy_per_km: (hotel + K'n rho n^2 D^5 2 pi n / eta_prop) / V_h with the
+    vehicle's hotel and propeller efficiency when the study gives none, the study's when it
+    does (its overrides win)."""
+    n = CRUISE["controls"]["n"]
+    vehicle = M.run_trim(params, CRUISE, {}, 0)
+    v_h = vehicle["horizontal_speed"]
+    assert v_h > 0.5
+    hotel, eta = params.power["hotel"], params.power["propeller_efficiency"]
+    assert vehicle["energy_per_km"] == pytest.approx(
+        (hotel + _shaft_power(params, n) / eta) / v_h * 1000 / 3600, rel=1e-12)
+    # a study section of None (the file's null, or a key left out) is the vehicle's value too
+    none = {"hotel_W": None, "propeller_efficiency": None, "pump_efficiency": None, "depth_m": None,
+            "pitch_energy_J_per_m": 0.0}
+    assert M.run_trim(params, CRUISE, none, 0)["energy_per_km"] == vehicle["energy_per_km"]
+    study = M.run_trim(params, CRUISE, dict(none, hotel_W=5.0, propeller_efficiency=0.2), 0)
+    assert study["energy_per_km"] == pytest.approx(
+        (5.0 + _shaft_power(params, n) / 0.2) / v_h * 1000 / 3600, rel=1e-12)
+    # the vehicle's own values change it where the study leaves them out
+    other = params.with_overrides({"power.hotel": 3.0, "power.propeller_efficiency": 0.8})
+    assert M.run_trim(other, CRUISE, {}, 0)["energy_per_km"] == pytest.approx(
+        (3.0 + _shaft_power(params, n) / 0.8) / v_h * 1000 / 3600, rel=1e-12)
+
+
+def test_glide_energy_of_a_trimmed_saw_tooth_by_hand(params):
+    """A 30 deg glide with the 500 cc bladder: the pump moves |dB_climb - dB_dive| / (rho g) of
+    oil out against rho g z at the bottom, over the pump efficiency; the hotel load runs for
+    both legs; the pitch mass travels 2 |dlp_dive - dlp_climb| per cycle."""
+    from petrel_mj.analysis.equilibrium import glide_at_pitch, trim
+
+    z, e_pitch = 50.0, 20.0
+    legs = []
+    for sign in (1.0, -1.0):  # the dive, then the mirrored climb
+        d_b = sign * -4.905
+        dlp, _u, _v, res = glide_at_pitch(params, sign * math.radians(-30.0), d_b)
+        assert res < 1e-8
+        st = trim(params, {"dB": d_b, "dlp": dlp})
+        legs.append((d_b, dlp, st.horizontal_speed, st.climb_rate))
+    (db1, dlp1, vh1, w1), (db2, dlp2, vh2, w2) = legs
+    assert w1 < 0 < w2
+    t1, t2 = z / abs(w1), z / abs(w2)
+
+    def by_hand(hotel, eta_pump):
+        volume = abs(db2 - db1) / (params.rho * params.g)  # m^3 pumped out at the bottom
+        pump = volume * (params.rho * params.g * z) / eta_pump
+        energy = pump + hotel * (t1 + t2) + e_pitch * 2 * abs(dlp1 - dlp2)
+        return energy / (vh1 * t1 + vh2 * t2) * 1000 / 3600
+
+    settings = {"pitch_deg": -30.0, "dB": -4.905}
+    vehicle = M.run_glide(params, settings, {"depth_m": z, "pitch_energy_J_per_m": e_pitch}, 0)
+    assert vehicle["energy_per_km"] == pytest.approx(
+        by_hand(params.power["hotel"], params.power["pump_efficiency"]), rel=1e-9)
+    study = M.run_glide(params, settings, {"depth_m": z, "pitch_energy_J_per_m": e_pitch,
+                                           "hotel_W": 2.5, "pump_efficiency": 0.3}, 0)
+    assert study["energy_per_km"] == pytest.approx(by_hand(2.5, 0.3), rel=1e-9)
+    # the pump term is ~ z and so is the time: the saw-tooth's depth drops out without e_pitch
+    flat = M.run_glide(params, settings, {"depth_m": z}, 0)["energy_per_km"]
+    assert M.run_glide(params, settings, {"depth_m": 4 * z}, 0)["energy_per_km"] == pytest.approx(flat)
+    # no depth: nothing to measure a saw-tooth by (a study file refuses to ask for it)
+    assert math.isnan(M.run_glide(params, settings, {}, 0)["energy_per_km"])
+
+
+THRUST_STUDY = """\
+name: thrusty
+design:
+  power.hotel: {values: [1.0, 4.0]}
+scenarios:
+  cruise: {trim: {controls: {n: 13.333333333333334}}}
+  helix: {trim: {controls: {dB: 7.0, dlp: 0.1, delta_v: 0.7}}}
+metrics:
+  energy: cruise.energy_per_km
+  vh: cruise.horizontal_speed
+  diameter: helix.turning_diameter
+sampler: {kind: grid}
+"""
+
+
+def _csv_rows(path) -> list[dict]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_a_study_without_a_power_section_uses_the_vehicles(tmp_path, params):
+    """No power: section: the thrust scenario's energy_per_km takes the hotel load and the
+    propeller efficiency of the vehicle, and ``power.hotel`` is the vehicle's parameter."""
+    path = write(tmp_path, THRUST_STUDY)
+    study = load_study(path)
+    assert study.power == {"hotel_W": None, "propeller_efficiency": None, "pump_efficiency": None,
+                           "depth_m": None, "pitch_energy_J_per_m": 0.0}
+    assert [t.kind for t in study.variables[0].targets] == ["vehicle"]
+    run_study(study, backend="serial", output=tmp_path / "out" / "t.sqlite", report=False)
+    rows = _csv_rows(tmp_path / "out" / "t.csv")
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    shaft = _shaft_power(params, 13.333333333333334)
+    for r in rows:
+        hotel = float(r["power.hotel"])
+        assert float(r["energy"]) == pytest.approx(
+            (hotel + shaft / params.power["propeller_efficiency"]) / float(r["vh"]) * 1000 / 3600,
+            rel=1e-12)
+    from petrel_mj.studies.summary import power_line
+
+    assert "hotel_W = 1 (the vehicle's power.hotel)" in power_line(study)
+    assert "depth_m not given" in power_line(study)
+
+
+def test_the_studys_power_overrides_win_over_the_vehicles(tmp_path, params):
+    text = THRUST_STUDY.replace("  power.hotel: {values: [1.0, 4.0]}",
+                                "  power.propeller_efficiency: {values: [0.25, 0.75]}")
+    text += "power: {hotel_W: 2.0}\n"
+    study = load_study(write(tmp_path, text))
+    assert [t.kind for t in study.variables[0].targets] == ["power"]  # the study's key
+    run_study(study, backend="serial", output=tmp_path / "out" / "t.sqlite", report=False)
+    rows = _csv_rows(tmp_path / "out" / "t.csv")
+    shaft = _shaft_power(params, 13.333333333333334)
+    assert len(rows) == 2
+    for r in rows:
+        eta = float(r["power.propeller_efficiency"])
+        assert float(r["energy"]) == pytest.approx((2.0 + shaft / eta) / float(r["vh"]) * 1000 / 3600,
+                                                   rel=1e-12)
+
+
+POWER_BAD = [
+    # (study text, line, words): what a power section or path cannot be
+    (THRUST_STUDY + "power: {hotel_W: 2.0}\n", 3,
+     ["sets the vehicle's power.hotel", "hotel_W (power.hotel_W of the power: section, line 12)"]),
+    (THRUST_STUDY.replace("cruise.energy_per_km", "helix.energy_per_km"), 8,
+     ["energy_per_km of scenario 'helix'", "needs a power: section with depth_m"]),
+    (THRUST_STUDY.replace("cruise.energy_per_km", "helix.energy_per_km") + "power: {hotel_W: 2.0}\n", 8,
+     ["needs depth_m in its power: section"]),
+    (THRUST_STUDY.replace("  power.hotel: {values: [1.0, 4.0]}",
+                          "  speed: {set: scenarios.cruise.controls.n, range: [-5, 5]}"), 8,
+     ["energy_per_km of scenario 'cruise'", "needs a power: section with depth_m"]),
+    (THRUST_STUDY.replace("power.hotel:", "power.hotel_w:"), 3,
+     ["unknown parameter path 'power.hotel_w'", "the vehicle's: hotel", "hotel_W"]),
+    (THRUST_STUDY + "power: {pump_efficiency: 0}\n", 12, ["power.pump_efficiency (-) must lie in (0, 1]"]),
+]
+
+
+@pytest.mark.parametrize("text,line,words", POWER_BAD, ids=[b[2][0][:40] for b in POWER_BAD])
+def test_power_sections_and_paths_that_are_refused(tmp_path, text, line, words):
+    with pytest.raises(StudyError) as info:
+        load_study(write(tmp_path, text))
+    assert info.value.line == line, str(info.value)
+    for word in words:
+        assert word in str(info.value)
+
+
+def test_a_study_energy_with_a_depth_or_a_thrust_variable_is_accepted(tmp_path):
+    """The glide's energy is fine with a depth (in the section or from a variable); a
+    propeller speed that never stops needs none."""
+    glide = THRUST_STUDY.replace("cruise.energy_per_km", "helix.energy_per_km")
+    assert load_study(write(tmp_path, glide + "power: {depth_m: 50}\n", "a.yaml")).power["depth_m"] == 50
+    by_variable = glide.replace("  power.hotel: {values: [1.0, 4.0]}", "  power.depth_m: {values: [50, 100]}")
+    assert load_study(write(tmp_path, by_variable, "b.yaml")).power["depth_m"] is None
+    speeds = THRUST_STUDY.replace("  power.hotel: {values: [1.0, 4.0]}",
+                                  "  speed: {set: scenarios.cruise.controls.n, range: [5, 15], levels: 3}")
+    load_study(write(tmp_path, speeds, "c.yaml"))
 
 
 def test_pitch_response_of_a_known_signal():

@@ -50,14 +50,23 @@ Metric definitions (see :data:`METRICS` for units):
   :func:`petrel_mj.analysis.maneuver.indices` (at an exact steady state the balanced degrees of
   freedom give about 0); authority_f_u .. authority_f_r: the change of each index's
   control part with its actuators at full range, :func:`petrel_mj.analysis.maneuver.authority`.
-- energy_per_km (Wh/km), from the study's ``power`` model:
-  thrust mode (n != 0): (P_hotel + T V / eta_prop) / V_h with T = X'n rho n|n| D^4;
-  glide mode (n = 0): a saw-tooth between the surface and depth z with a dive leg and a
-  climb leg; per cycle E = |dB_climb - dB_dive| z / eta_pump (the pump moves the volume
-  dV = |dB_climb - dB_dive| / (rho g) against rho g z at the bottom; venting at the
-  surface is free) + P_hotel (t_dive + t_climb) + e_pitch * pitch-mass travel per cycle,
-  over the horizontal distance of the cycle. A ``trim`` or simulated glide is taken as
-  one leg and mirrored (dB -> -dB) for the other.
+- energy_per_km (Wh/km): the power of the vehicle's one power formula,
+  :func:`petrel_mj.hydro.power.electrical_power` (``docs/environment.md#energy``), over the
+  horizontal speed. Its efficiencies and hotel load are the vehicle's ``power`` section
+  (``propeller_efficiency``, ``pump_efficiency``, ``hotel``) unless the study's ``power:``
+  section overrides them (``propeller_efficiency``, ``pump_efficiency``, ``hotel_W``); the
+  saw-tooth depth ``depth_m`` and the pitch-mass energy ``pitch_energy_J_per_m`` are the
+  study's (:func:`power_model`).
+  Thrust mode (n != 0): (P_hotel + |Q 2 pi n| / eta_prop) / V_h, the propeller's shaft power
+  with the torque Q = K'n rho n|n| D^5 (:func:`petrel_mj.hydro.propeller_torque`). (Before,
+  the propeller term was the thrust power T V / eta_prop with T = X'n rho n|n| D^4.)
+  Glide mode (n = 0): a saw-tooth between the surface and depth z with a dive leg and a
+  climb leg; per cycle E = E_pump + P_hotel (t_dive + t_climb) + e_pitch * pitch-mass travel
+  per cycle, over the horizontal distance of the cycle. E_pump is electrical_power's pump
+  term integrated: the volume dV = |dB_climb - dB_dive| / (rho g) pumped out at the bottom
+  against the pressure rho g z, over eta_pump (= |dB_climb - dB_dive| z / eta_pump; venting
+  at the surface is free). A ``trim`` or simulated glide is taken as one leg and mirrored
+  (dB -> -dB) for the other.
 """
 from __future__ import annotations
 
@@ -74,7 +83,8 @@ from petrel_mj.analysis.steady import SteadyState, pitch_response
 from petrel_mj.engine import batch
 from petrel_mj.engine.model import DEFAULT_TIMESTEP
 from petrel_mj.errors import BatchDiverged, PetrelError
-from petrel_mj.hydro import propeller_thrust
+from petrel_mj.hydro import propeller_torque
+from petrel_mj.hydro.power import electrical_power
 from petrel_mj.params import CONTROL_NAMES, bladder_volume, control_vector, in_range
 from petrel_mj.tasks.controllers import baseline_for, run_episode
 
@@ -106,7 +116,7 @@ METRICS: dict[str, MetricInfo] = {
     "roll": MetricInfo("deg", "steady roll angle phi", _STEADY),
     "alpha": MetricInfo("deg", "attack angle", _STEADY),
     "beta": MetricInfo("deg", "sideslip angle", _STEADY),
-    "energy_per_km": MetricInfo("Wh/km", "energy per horizontal km, the study's power model", _STEADY),
+    "energy_per_km": MetricInfo("Wh/km", "energy per horizontal km, hydro.power.electrical_power", _STEADY),
     "steering_effort": MetricInfo("-", "max(|delta_r|/max, |delta_v|/max)", _STEADY),
     "pitch_mass_travel": MetricInfo("m", "|dlp|, pitch-mass shift from neutral", _STEADY | _SOLVED),
     "bladder_volume": MetricInfo("cm^3", "|dB| / (rho g)", _STEADY | _SOLVED),
@@ -174,9 +184,49 @@ class ScenarioFailed(RuntimeError):
     """A scenario could not be evaluated for a design (no steady state, diverged, ...)."""
 
 
-def glide_energy_wh_per_km(power: Mapping[str, float], legs, pitch_travel: float = 0.0) -> float:
-    """Saw-tooth energy per horizontal km: ``legs`` = [(dB N, V_h m/s, climb m/s), dive, climb]."""
-    z = power["depth_m"]
+#: the study's power keys that default to the vehicle's ``power`` section (study key: vehicle key)
+VEHICLE_POWER = {"hotel_W": "hotel", "propeller_efficiency": "propeller_efficiency",
+                 "pump_efficiency": "pump_efficiency"}
+#: the study's power keys that are its own assumptions (no vehicle value)
+STUDY_POWER = {"depth_m": None, "pitch_energy_J_per_m": 0.0}
+
+_WH_PER_KM = 1000.0 / 3600.0  # J/m to Wh/km
+
+
+def power_model(power: Mapping[str, float] | None, params) -> dict[str, float]:
+    """The power model of energy_per_km for vehicle ``params``: the study's ``power`` mapping
+    (None: the file has no ``power:`` section), each efficiency and the hotel load it leaves
+    out (or sets to None) taken from the vehicle's ``power`` section; ``depth_m`` None when
+    the study gives none, ``pitch_energy_J_per_m`` 0 when it gives none."""
+    given = dict(power or {})
+    out = {key: float(params.power[vkey]) if given.get(key) is None else float(given[key])
+           for key, vkey in VEHICLE_POWER.items()}
+    for key, default in STUDY_POWER.items():
+        out[key] = default if given.get(key) is None else float(given[key])
+    return out
+
+
+def _electrical(params, model, *, pump_flow=0.0, pressure=0.0, torque=0.0, n=0.0):
+    """:func:`petrel_mj.hydro.power.electrical_power` of a steady state with only the pump
+    and the propeller working: (total, pump, motors, propeller, hotel) in W."""
+    return electrical_power(float(pump_flow), float(pressure), 0.0, 0.0, 0.0, 0.0, 0.0,
+                            float(torque), float(n), model["pump_efficiency"],
+                            float(params.power["motor_efficiency"]),
+                            model["propeller_efficiency"], model["hotel_W"])
+
+
+def glide_energy_wh_per_km(power, params, legs, pitch_travel: float = 0.0) -> float:
+    """Saw-tooth energy per horizontal km: ``legs`` = [(dB N, V_h m/s, climb m/s), dive, climb].
+
+    Per cycle: the pump's energy, electrical_power's pump term for the volume
+    |dB_max - dB_min| / (rho g) pumped out in 1 s against the pressure rho g z at the bottom,
+    times 1 s; the hotel load over the time of the legs; the study's pitch-mass energy per
+    metre of ``pitch_travel``. NaN when the study gives no saw-tooth depth ``depth_m``.
+    """
+    model = power_model(power, params)
+    z = model["depth_m"]
+    if z is None:
+        return math.nan
     dbs = [leg[0] for leg in legs]
     times, dist = 0.0, 0.0
     for _db, v_h, climb in legs:
@@ -187,28 +237,34 @@ def glide_energy_wh_per_km(power: Mapping[str, float], legs, pitch_travel: float
         dist += v_h * t
     if not dist > 0:
         return math.inf
-    energy = (abs(max(dbs) - min(dbs)) * z / power["pump_efficiency"] + power["hotel_W"] * times
-              + power.get("pitch_energy_J_per_m", 0.0) * pitch_travel)
-    return energy / dist * 1000.0 / 3600.0
+    weight = params.rho * params.g  # N/m^3: net buoyancy per volume, and pressure per depth
+    pumped, pump_time = abs(max(dbs) - min(dbs)) / weight, 1.0  # m^3 out at the bottom, in 1 s
+    _total, pump, _motors, _prop, hotel = _electrical(params, model, pump_flow=pumped / pump_time,
+                                                      pressure=weight * z)
+    energy = pump * pump_time + hotel * times + model["pitch_energy_J_per_m"] * pitch_travel
+    return energy / dist * _WH_PER_KM
 
 
-def thrust_energy_wh_per_km(power, params, n: float, speed: float, v_h: float) -> float:
-    """(P_hotel + T V / eta_prop) / V_h with the propeller thrust T of :mod:`petrel_mj.hydro`."""
-    thrust = propeller_thrust(n, params.hydro_vector())
-    p_total = power["hotel_W"] + abs(thrust * speed) / power["propeller_efficiency"]
-    return p_total / v_h * 1000.0 / 3600.0 if v_h > 0 else math.inf
+def thrust_energy_wh_per_km(power, params, n: float, v_h: float) -> float:
+    """(P_hotel + |Q 2 pi n| / eta_prop) / V_h: electrical_power of the propeller at speed ``n``
+    (rev/s) with the torque Q of :func:`petrel_mj.hydro.propeller_torque`, over the horizontal
+    speed ``v_h``. (Replaces the thrust power T V / eta_prop of before.)"""
+    model = power_model(power, params)
+    torque = propeller_torque(float(n), params.hydro_vector())
+    total = _electrical(params, model, torque=torque, n=n)[0]
+    return total / v_h * _WH_PER_KM if v_h > 0 else math.inf
 
 
 def _energy_mirrored(power, params, st: SteadyState) -> float:
     """Energy per km of one steady state, taken as one leg of a symmetric saw-tooth."""
     ctl = st.controls
     if ctl.get("n", 0.0) != 0.0:
-        return thrust_energy_wh_per_km(power, params, ctl["n"], st.speed, st.horizontal_speed)
+        return thrust_energy_wh_per_km(power, params, ctl["n"], st.horizontal_speed)
     d_b = ctl.get("dB", 0.0)
     leg = (abs(d_b), st.horizontal_speed, st.climb_rate)
     mirror = (-abs(d_b), st.horizontal_speed, -st.climb_rate)
     travel = 4.0 * abs(ctl.get("dlp", 0.0))  # -dlp -> +dlp at the surface and back at the bottom
-    return glide_energy_wh_per_km(power, [leg, mirror], travel)
+    return glide_energy_wh_per_km(power, params, [leg, mirror], travel)
 
 
 def _solved_controls(params, d_b: float, dlp: float) -> dict:
@@ -320,8 +376,8 @@ def run_glide(params, settings, power, seed):
         ctl2, st2, _ = _solve_glide_leg(params, settings, flip=True)
         travel = 2.0 * abs(ctl["dlp"] - ctl2["dlp"])
         energy = glide_energy_wh_per_km(
-            power, [(ctl["dB"], st.horizontal_speed, st.climb_rate),
-                    (ctl2["dB"], st2.horizontal_speed, st2.climb_rate)], travel)
+            power, params, [(ctl["dB"], st.horizontal_speed, st.climb_rate),
+                            (ctl2["dB"], st2.horizontal_speed, st2.climb_rate)], travel)
     out = steady_state_metrics(params, st, power, energy)
     out["feasible"] = 1.0 if feasible else 0.0
     return out

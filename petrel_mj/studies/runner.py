@@ -39,11 +39,11 @@ The study file (YAML; every error names its line)::
     #           objectives: {diameter: minimize, energy: minimize}}
     objectives: {diameter: minimize, energy: minimize}   # Pareto front of the report (optional)
 
-    power:                        # the power model of energy_per_km (Wh per horizontal km)
-      hotel_W: 1.0                # W: electronics, always on
-      propeller_efficiency: 0.3   # shaft-to-water: propeller power = thrust * speed / eff
-      pump_efficiency: 0.4        # pump energy = bladder volume change * rho g depth / eff
-      depth_m: 50                 # saw-tooth between the surface and this depth
+    power:                        # energy_per_km (Wh per km): hydro.power.electrical_power
+      hotel_W: 1.0                # optional, W (default: the vehicle's power.hotel)
+      propeller_efficiency: 0.3   # optional (default: the vehicle's): shaft power |Q 2 pi n| / eff
+      pump_efficiency: 0.4        # optional (the vehicle's): volume pumped * rho g depth / eff
+      depth_m: 50                 # a glide's saw-tooth between the surface and this depth
       pitch_energy_J_per_m: 0     # optional: energy per metre of pitch-mass travel
 
     report:                       # not part of the results: can change without a rerun
@@ -53,6 +53,13 @@ The study file (YAML; every error names its line)::
         - {kind: pareto, x: energy, y: diameter}
         - {kind: sensitivity}     # Spearman rank correlation of each metric with each variable
       analysis: steering          # a named analysis of petrel_mj.studies.analyses
+
+Power paths. ``power.KEY`` names the study's power model for its keys (hotel_W,
+propeller_efficiency, pump_efficiency, depth_m, pitch_energy_J_per_m; the first three
+override the vehicle's hotel, propeller_efficiency and pump_efficiency, which stand where
+the study leaves them out) and the vehicle's ``power`` section for its other keys (hotel,
+pump_rate, pitch_speed, roll_speed, motor_efficiency). A design variable on the vehicle's
+power.hotel is refused when the study's hotel_W would hide it from energy_per_km.
 
 Semantics. A design's id is its index in the sampler's deterministic sequence (grid
 order, the seeded quasi-random sequence, or optuna's trial number). Results depend on

@@ -539,13 +539,26 @@ class Scenario(BaseModel):
 
 # ------------------------------------------------------------ power, design, sampler
 class PowerModel(_Section):
-    """The power model of energy_per_km (see :mod:`petrel_mj.studies.metrics`)."""
+    """The study's part of the power model of energy_per_km (see :mod:`petrel_mj.studies.metrics`).
 
-    hotel_W: NonNegative = Field(description="W")
-    propeller_efficiency: Efficiency = Field(description="-")
-    pump_efficiency: Efficiency = Field(description="-")
-    depth_m: Positive = Field(description="m")
+    ``hotel_W``, ``propeller_efficiency`` and ``pump_efficiency`` override the vehicle's
+    ``power`` section (``hotel``, ``propeller_efficiency``, ``pump_efficiency``); left out
+    (or null) they are the vehicle's. ``depth_m`` (the saw-tooth depth, needed by a glide's
+    energy_per_km) and ``pitch_energy_J_per_m`` are the study's own assumptions.
+    """
+
+    hotel_W: NonNegative | None = Field(None, description="W")
+    propeller_efficiency: Efficiency | None = Field(None, description="-")
+    pump_efficiency: Efficiency | None = Field(None, description="-")
+    depth_m: Positive | None = Field(None, description="m")
     pitch_energy_J_per_m: NonNegative = Field(0.0, description="J/m")
+
+
+#: the vehicle's power keys a ``power.KEY`` path names (the others name the study's PowerModel,
+#: whose pump_efficiency and propeller_efficiency override the vehicle's of the same name)
+VEHICLE_POWER_PATHS = tuple(
+    k for k in sorted({p.split(".")[1] for p in parameter_paths() if p.startswith("power.")})
+    if k not in PowerModel.model_fields)
 
 
 def _range(x) -> tuple[float, float]:
@@ -953,7 +966,7 @@ class _Resolver:
                      directory=self.path.parent, vehicle_raw=copy.deepcopy(dict(self.vehicle.raw)),
                      vehicle_source=self.vehicle.source, seed=f.seed, variables=variables,
                      scenarios=scenarios, metrics=metrics, sampler=sampler, objectives=objectives,
-                     power=f.power.model_dump() if f.power is not None else None,
+                     power=self.power(variables, metrics),
                      report=self.report(variables, metrics))
 
     # ---- design variables and what they set
@@ -977,7 +990,7 @@ class _Resolver:
                     self.check_vehicle(var, t)
                 elif t.kind == "power":
                     for x in self.values(var, t):
-                        probe = dict(self.file.power.model_dump(), **{t.path[0]: x})
+                        probe = dict(self.power_section(), **{t.path[0]: x})
                         self.validate(PowerModel, probe, ("power",), line_at=self.domains[name])
             out.append(var)
         return out
@@ -986,12 +999,13 @@ class _Resolver:
         parts = text.split(".")
         if parts[0] == "scenarios":
             return self.scenario_target(where, text, parts[1:])
-        if parts[0] == "power":
+        if parts[0] == "power" and not (len(parts) == 2 and parts[1] in VEHICLE_POWER_PATHS):
+            # the study's power model; the vehicle's power section for its other keys
             if len(parts) != 2 or parts[1] not in PowerModel.model_fields:
-                raise self.err(where, f"unknown parameter path '{text}' (power keys: "
-                               f"{', '.join(PowerModel.model_fields)})")
-            if self.file.power is None:
-                raise self.err(where, f"'{text}' needs a power: section")
+                keys = list(PowerModel.model_fields)
+                raise self.err(where, f"unknown parameter path '{text}' (the study's power keys: "
+                               f"{', '.join(keys)}; the vehicle's: {', '.join(VEHICLE_POWER_PATHS)})"
+                               f"{_suggest(parts[-1], keys + list(VEHICLE_POWER_PATHS))}")
             return Target("power", (parts[1],))
         paths = parameter_paths()
         if text not in paths:
@@ -1153,11 +1167,70 @@ class _Resolver:
                 what = f"task '{task}'" if task else f"a {kind} scenario"
                 raise self.err(w, f"metric '{metric}' is not available from scenario '{scen}' ({what}); "
                                f"available: {', '.join(M.available_metrics(kind, task))}")
-            if metric == "energy_per_km" and self.file.power is None:
-                raise self.err(w, "energy_per_km needs a power: section (hotel_W, "
-                               "propeller_efficiency, pump_efficiency, depth_m)")
+            if metric == "energy_per_km":
+                self.check_energy(w, scen, scenarios, variables)
             out.append(MetricSpec(col, scen, metric, self.doc.line(w)))
         return out
+
+    # ---- the power model of energy_per_km
+    def power_section(self) -> dict:
+        """The study's power: section as written (every key; None where the vehicle's stands)."""
+        return (self.file.power or PowerModel()).model_dump()
+
+    def power(self, variables, metrics) -> dict | None:
+        """The study's power model (the file's ``power:`` section, None for the vehicle's values
+        it leaves out); None if nothing uses it (no energy_per_km, no power variable)."""
+        used = (self.file.power is not None or any(m.metric == "energy_per_km" for m in metrics)
+                or any(t.kind == "power" for v in variables for t in v.targets))
+        if not used:
+            return None
+        for v in variables:  # a vehicle power value energy_per_km would not use
+            for t in v.targets:
+                if t.text == "power.hotel" and any(m.metric == "energy_per_km" for m in metrics):
+                    setter = self.power_given("hotel_W", variables)
+                    if setter is not None:
+                        raise StudyError(
+                            f"design variable '{v.name}' sets the vehicle's power.hotel, but "
+                            f"energy_per_km uses the study's hotel_W ({setter}), which overrides "
+                            "it; vary power.hotel_W, or leave hotel_W out of the power: section",
+                            self.doc.source, v.line)
+        return self.power_section()
+
+    def power_given(self, key: str, variables) -> str | None:
+        """Who gives the study's power ``key``: the power: section, a design variable, or None."""
+        if self.file.power is not None and getattr(self.file.power, key) is not None:
+            return f"power.{key} of the power: section, line {self.doc.line(('power', key))}"
+        for v in variables:
+            if any(t.kind == "power" and t.path == (key,) for t in v.targets):
+                return f"design variable '{v.name}'"
+        return None
+
+    def may_glide(self, scen: str, scenarios, variables) -> bool:
+        """Whether a design may run scenario ``scen`` with the propeller off (a glide's energy)."""
+        kind, settings = scenarios[scen]["kind"], scenarios[scen]["settings"]
+        if kind == "glide":
+            return True
+        if kind == "experiment":
+            return EXPERIMENTS[settings["name"]].controls.get("n", 0.0) == 0.0
+        speeds = [(settings.get("controls") or {}).get("n", 0.0)]
+        for v in variables:
+            for t in v.targets:
+                if t.kind == "scenario" and t.path == (scen, "controls", "n"):
+                    xs = self.values(v, t)
+                    if v.is_range and min(xs) <= 0.0 <= max(xs):
+                        return True
+                    speeds = xs  # a variable sets n in every design
+        return any(x == 0.0 for x in speeds)
+
+    def check_energy(self, where, scen: str, scenarios, variables):
+        """A glide's energy_per_km needs the study's saw-tooth depth, power.depth_m."""
+        if not self.may_glide(scen, scenarios, variables) or self.power_given("depth_m", variables):
+            return
+        section = ("a power: section with depth_m" if self.file.power is None
+                   else "depth_m in its power: section")
+        raise self.err(where, f"energy_per_km of scenario '{scen}' with the propeller off (a "
+                       f"saw-tooth glide) needs {section} (the saw-tooth depth, m); the "
+                       "efficiencies and the hotel load default to the vehicle's power section")
 
     def objectives(self, where, value: dict, metrics) -> tuple:
         cols = [m.column for m in metrics]

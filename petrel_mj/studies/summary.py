@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from petrel_mj.atomic import write_text
+from petrel_mj.studies import metrics as M
 from petrel_mj.studies.analyses import ANALYSES
 from petrel_mj.studies.formatting import fmt, md_table, pyplot, save_figure
 from petrel_mj.studies.spec import Study
@@ -203,6 +204,23 @@ def write_report(study: Study, store, out_dir: Path) -> list[Path]:
     return written + [summary]
 
 
+def power_line(study) -> str:
+    """The power model of energy_per_km as summary.md states it: the study's values, and the
+    vehicle file's where the study leaves one out (a design variable may change either)."""
+    vehicle = study.vehicle_raw.get("power", {})
+    parts = []
+    for key, value in study.power.items():
+        if value is not None:
+            parts.append(f"{key} = {value:g}")
+        elif key in M.VEHICLE_POWER and M.VEHICLE_POWER[key] in vehicle:
+            vkey = M.VEHICLE_POWER[key]
+            parts.append(f"{key} = {vehicle[vkey]['value']:g} (the vehicle's power.{vkey})")
+        else:
+            parts.append(f"{key} not given")
+    return ("Power model of energy_per_km: " + ", ".join(parts)
+            + " (see petrel_mj.studies.metrics).")
+
+
 def summary_markdown(study, records, sens, analysis_md, images, csv_name) -> str:
     ok = [r for r in records if r["status"] == "ok"]
     failed = [r for r in records if r["status"] != "ok"]
@@ -236,8 +254,7 @@ def summary_markdown(study, records, sens, analysis_md, images, csv_name) -> str
                      [(f"`{k}`", sc["kind"], "`" + json.dumps(sc["settings"], sort_keys=True) + "`")
                       for k, sc in study.scenarios.items()]), ""]
     if study.power:
-        out += ["Power model of energy_per_km: " + ", ".join(f"{k} = {v:g}" for k, v in study.power.items())
-                + " (see petrel_mj.studies.metrics).", ""]
+        out += [power_line(study), ""]
     out += ["## Metrics", ""]
     rows = []
     for m in study.metrics:
