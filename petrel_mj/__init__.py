@@ -19,13 +19,15 @@ if _platform.system() == "Linux" and "mujoco" not in _sys.modules:
 from petrel_mj import _ffmpeg
 
 _ffmpeg.install()  # mediapy.write_video finds a real ffmpeg (imageio-ffmpeg's)
-from petrel_mj.errors import (BatchDiverged, ControlError, ParameterError, PetrelError,
-                              SimulationDiverged)
+from petrel_mj.errors import (BatchDiverged, ControlError, EnvironmentInputError, ParameterError,
+                              PetrelError, SimulationDiverged)
+from petrel_mj.environment import Current, Environment, Water, load_environment
 from petrel_mj.params import CONTROL_NAMES, VehicleParams, load
 from petrel_mj.engine.sim import STATE_COLUMNS, Simulation
 from petrel_mj.engine.batch import BatchRollout, rollout
 
 __version__ = "0.1.0"
 __all__ = ["CONTROL_NAMES", "STATE_COLUMNS", "BatchDiverged", "BatchRollout", "ControlError",
-           "ParameterError", "PetrelError", "Simulation", "SimulationDiverged", "VehicleParams",
-           "load", "rollout"]
+           "Current", "Environment", "EnvironmentInputError", "ParameterError", "PetrelError",
+           "Simulation", "SimulationDiverged", "VehicleParams", "Water", "load",
+           "load_environment", "rollout"]

@@ -60,10 +60,7 @@ class Physics(mujoco.Physics):
 
     def water_velocity(self) -> np.ndarray:
         """The current (xi, eta, zeta) in m/s where the vehicle is now (0 in still water)."""
-        current = self.environment.current
-        if current is None:
-            return np.zeros(3)
-        return current.at(float(self.data.time), *self.position())
+        return hook.water_velocity(self.model.ptr, float(self.data.time), self.position())
 
     def _reload_from_data(self, data):
         self._diverged = None
@@ -214,9 +211,7 @@ class Physics(mujoco.Physics):
         """Place the vehicle (paper frames) with internal masses and fins at ``controls``."""
         full = {name: 0.0 for name in CONTROL_NAMES}
         full.update(controls)
-        current = self.environment.current
-        water = current.at(float(self.data.time), *position) if current is not None else (0, 0, 0)
         place_vehicle(self.model.ptr, self.data.ptr, self.index, full, position=position,
-                      angles=angles, nu=nu, water=water)
+                      angles=angles, nu=nu)
         if getattr(self, "meter", None) is not None:
             self.meter.reset(self.data.ptr)  # the energy counts from the placed state

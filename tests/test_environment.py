@@ -290,3 +290,19 @@ def test_cli_rejects_a_bad_current(tmp_path):
                           capture_output=True, text=True, timeout=120)
     assert done.returncode != 0 and "--current" in done.stderr
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_batched_rollout_in_a_current_is_the_simulation():
+    """petrel_mj.rollout takes the environment and starts each member drifting with the water,
+    as Simulation.reset does: the rows are bit for bit the same."""
+    import petrel_mj
+
+    env = Environment(current=Current.profile([0.0, 50.0], [[0.2, 0.0, 0.1], [0.0, 0.0, 0.0]]))
+    controls = [HELIX, {"dB": 5.0, "dlp": -0.1}]
+    rows = petrel_mj.rollout(controls=controls, duration=100.0, environment=env,
+                             initial={"position": (0.0, -10.0, 0.0)}, threads=2)
+    for member, c in zip(rows, controls):
+        sim = Simulation(environment=env, scene=False)
+        sim.reset(c, position=(0.0, -10.0, 0.0))
+        assert np.array_equal(member, sim.run(100.0, 1.0))
+    assert rows[0, 0, 7] == pytest.approx(0.001 + 0.2 * 0.8)  # drifting with the water at 10 m

@@ -274,11 +274,12 @@ def _paper_rows(states: np.ndarray, nq: int, qa: int, da: int) -> np.ndarray:
 
 
 def build_vehicle(params: VehicleParams | None = None, *, timestep: float = DEFAULT_TIMESTEP,
-                  integrator: str = DEFAULT_INTEGRATOR, flags=None) -> mujoco.MjModel:
+                  integrator: str = DEFAULT_INTEGRATOR, flags=None,
+                  environment=None) -> mujoco.MjModel:
     """The model a batch builds for ``params``: :func:`build_model` without the scene (the
     same physics bit for bit, compiled in about a fifteenth of the time: no skybox texture)."""
     return build_model(load() if params is None else params, timestep=timestep,
-                       integrator=integrator, flags=flags, scene=False)
+                       integrator=integrator, flags=flags, scene=False, environment=environment)
 
 
 # ----------------------------------------------------------------------------- the pool
@@ -325,7 +326,8 @@ class BatchRollout:
         self._datas.clear()
 
     def vehicles(self, vehicles=None, *, timestep: float = DEFAULT_TIMESTEP,
-                 integrator: str = DEFAULT_INTEGRATOR, flags=None) -> list[_Vehicle]:
+                 integrator: str = DEFAULT_INTEGRATOR, flags=None,
+                 environment=None) -> list[_Vehicle]:
         """The batch's vehicles, each VehicleParams built once (:func:`build_vehicle`)."""
         items = _as_list(vehicles, (VehicleParams, mujoco.MjModel), "vehicles")
         built, out = {}, []
@@ -335,7 +337,7 @@ class BatchRollout:
                 if v is None or isinstance(v, VehicleParams):
                     params = load() if v is None else v
                     model = build_vehicle(params, timestep=timestep, integrator=integrator,
-                                          flags=flags)
+                                          flags=flags, environment=environment)
                     built[id(v)] = _Vehicle(model, params, where)
                 elif isinstance(v, mujoco.MjModel):
                     if not hook.is_petrel_model(v):
@@ -360,14 +362,16 @@ class BatchRollout:
 
     def run(self, vehicles=None, controls=None, *, duration: float, sample: float = 1.0,
             initial=None, timestep: float = DEFAULT_TIMESTEP,
-            integrator: str = DEFAULT_INTEGRATOR, flags=None, progress=None) -> np.ndarray:
+            integrator: str = DEFAULT_INTEGRATOR, flags=None, progress=None,
+            environment=None) -> np.ndarray:
         """Roll a batch out; rows shaped (batch, samples + 1, len(STATE_COLUMNS)).
 
         Args:
             vehicles: None (the paper's PETREL), a VehicleParams, a compiled PETREL MjModel
                 (:func:`~petrel_mj.engine.model.build_model`), or a sequence of them.
-                ``timestep``, ``integrator`` and ``flags`` build the VehicleParams ones;
-                a compiled model keeps its own. All share one time step.
+                ``timestep``, ``integrator``, ``flags`` and ``environment`` (the water,
+                :class:`~petrel_mj.environment.Environment`; default still water) build the
+                VehicleParams ones; a compiled model keeps its own. All share one time step.
             controls: None (all 0), one member's controls (a mapping of Table I names to a
                 number or to one value per sample interval; or an array (6,) or
                 (1 or samples, 6) in CONTROL_NAMES order), or a sequence of those, one per
@@ -385,13 +389,14 @@ class BatchRollout:
         """
         with self._lock:
             return self._run(vehicles, controls, duration, sample, initial, timestep, integrator,
-                             flags, progress)
+                             flags, progress, environment)
 
     def _run(self, vehicles, controls, duration, sample, initial, timestep, integrator, flags,
-             progress) -> np.ndarray:
+             progress, environment=None) -> np.ndarray:
         if not self._pools:
             raise RuntimeError("this BatchRollout is closed")
-        vlist = self.vehicles(vehicles, timestep=timestep, integrator=integrator, flags=flags)
+        vlist = self.vehicles(vehicles, timestep=timestep, integrator=integrator, flags=flags,
+                              environment=environment)
         dt = float(vlist[0].model.opt.timestep)
         nper, nsamples = schedule(dt, float(duration), float(sample))
         clist = _control_specs(controls, nsamples)
@@ -598,7 +603,8 @@ def _diverged_message(failures: dict, names: dict, batch: int) -> str:
 
 def rollout(vehicles=None, controls=None, *, duration: float, sample: float = 1.0, initial=None,
             threads: int | None = None, timestep: float = DEFAULT_TIMESTEP,
-            integrator: str = DEFAULT_INTEGRATOR, flags=None, progress=None) -> np.ndarray:
+            integrator: str = DEFAULT_INTEGRATOR, flags=None, progress=None,
+            environment=None) -> np.ndarray:
     """Roll out a batch of PETREL runs at once: rows (batch, samples + 1, columns) of
     STATE_COLUMNS, each member bit for bit the rows of a Simulation with its settings.
 
@@ -612,4 +618,5 @@ def rollout(vehicles=None, controls=None, *, duration: float, sample: float = 1.
     """
     with BatchRollout(threads) as pool:
         return pool.run(vehicles, controls, duration=duration, sample=sample, initial=initial,
-                        timestep=timestep, integrator=integrator, flags=flags, progress=progress)
+                        timestep=timestep, integrator=integrator, flags=flags, progress=progress,
+                        environment=environment)

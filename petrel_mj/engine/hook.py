@@ -1212,6 +1212,24 @@ def applied_count(model: mujoco.MjModel, data: mujoco.MjData) -> int:
     return int(data.userdata[k]) if 0 <= k < model.nuserdata else 0
 
 
+def environment_section(model: mujoco.MjModel) -> tuple[np.ndarray, tuple]:
+    """The model's packed environment section (:mod:`petrel_mj.hydro.environment`, a view
+    into the block) and its table sizes (nt, nz, ny, nx, nw)."""
+    block = model.numeric_data
+    start, end = int(block[H_ENV]), int(block[H_SIZE])
+    return block[start:end], tuple(int(x) for x in block[H_ENV_SIZES:H_ENV_SIZES + 5])
+
+
+def water_velocity(model: mujoco.MjModel, time: float, position) -> np.ndarray:
+    """The current (xi, eta, zeta) in m/s that the model's hook applies at ``time`` and earth
+    ``position`` (xi, eta, zeta): zero in still water."""
+    env, sizes = environment_section(model)
+    if not int(env[E_FLAGS]) & ENV_CURRENT:
+        return np.zeros(3)
+    xi, eta, zeta = (float(x) for x in position)
+    return np.array(henv.current_at(env, *sizes[:4], float(time), xi, eta, zeta)[:3])
+
+
 def diverged(data: mujoco.MjData) -> bool:
     """True if MuJoCo flagged a bad position, velocity or acceleration in ``data`` (its
     automatic reset, which zeroes the hook's count, follows such a warning)."""

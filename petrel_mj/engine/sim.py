@@ -185,15 +185,15 @@ def check_data(data: mujoco.MjData, before: np.ndarray, t_start: float,
 
 def place_vehicle(model: mujoco.MjModel, data: mujoco.MjData, index: ModelIndex,
                   controls: Mapping[str, float], *, position=(0.0, 0.0, 0.0),
-                  angles=(0.0, 0.0, 0.0), nu=(START_SURGE_SPEED, 0.0, 0.0, 0.0, 0.0, 0.0),
-                  water=(0.0, 0.0, 0.0)) -> None:
+                  angles=(0.0, 0.0, 0.0), nu=(START_SURGE_SPEED, 0.0, 0.0, 0.0, 0.0, 0.0)) -> None:
     """Write a paper-frame pose and velocity into ``data``, with the internal masses and fins
     at their commands (so no servo transient) and the propeller spinning at n.
 
     ``controls`` must hold all six Table I names; ``data.ctrl`` is set to them, and so are
     the activations of actuators with dynamics (they start where they are commanded).
-    ``nu`` is the velocity through the water; ``water`` (xi, eta, zeta), m/s, the water's
-    velocity there, is added to it: a vehicle set in a current drifts with it.
+    ``nu`` is the velocity through the water: the current of the model's environment at
+    ``data.time`` and ``position`` (:func:`~petrel_mj.engine.hook.water_velocity`) is added to
+    it, so a vehicle set in a current drifts with it.
     """
     q = data.qpos
     for control, joint in _JOINT_OF_CONTROL.items():
@@ -212,7 +212,8 @@ def place_vehicle(model: mujoco.MjModel, data: mujoco.MjData, index: ModelIndex,
     q[qa + 3:qa + 7] = quat
     data.qvel[:] = 0.0
     data.qvel[da:da + 6] = frames.paper_velocity_to_mujoco_free(quat, np.asarray(nu, float))
-    data.qvel[da:da + 3] += frames.P @ np.asarray(water, float)  # earth (xi, eta, zeta) -> world
+    water = hook.water_velocity(model, data.time, position)  # earth (xi, eta, zeta)
+    data.qvel[da:da + 3] += frames.P @ water  # -> world
     data.qvel[index.joint_dof["propeller"]] = 2 * math.pi * controls["n"]
 
 
@@ -285,10 +286,7 @@ class Simulation:
         self.controls = {name: 0.0 for name in CONTROL_NAMES}
         self.set_controls(controls or {})
         nu = (u0, 0.0, 0.0, 0.0, 0.0, 0.0) if nu is None else nu
-        current = self.environment.current
-        water = current.at(0.0, *position) if current is not None else (0.0, 0.0, 0.0)
-        place_vehicle(m, d, self.index, self.controls, position=position, angles=angles, nu=nu,
-                      water=water)
+        place_vehicle(m, d, self.index, self.controls, position=position, angles=angles, nu=nu)
         mujoco.mj_forward(m, d)
         if self.meter is not None:
             self.meter.reset(d)
