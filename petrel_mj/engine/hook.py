@@ -11,9 +11,13 @@ Copies of a model (``mj_copyModel``, dm_control ``Physics.copy``) carry the bloc
 What the hook does, at MuJoCo's passive stage (MuJoCo body frame x fwd, y port, z up):
 
 1. paper-frame velocities, attitude and controls are read from ``qpos``, ``qvel``,
-   ``ctrl``; :func:`hydro.hydro_wrench` gives viscous, propeller, buoyancy and
-   bladder forces in the paper frame; they are converted once (paper (x, y, z) =
-   MuJoCo (x, z, -y)) and added to ``qfrc_passive`` of the hull's free joint.
+   ``ctrl`` (the bladder from ``act`` when it has dynamics, :func:`install_actuator_dynamics`);
+   :func:`petrel_mj.hydro.environment.ocean_wrench` gives viscous, propeller, buoyancy and
+   bladder forces in the paper frame, in the water of the block's environment section
+   (the current at ``d.time`` and the hull's position, the velocity through the water, the
+   density and the free surface; still water by default, where it is
+   :func:`petrel_mj.hydro.forces.hydro_wrench` unchanged); they are converted once (paper
+   (x, y, z) = MuJoCo (x, z, -y)) and added to ``qfrc_passive`` of the hull's free joint.
 2. the added mass M_A enters the mass matrix itself: T^T M_A T is added to the hull's
    6x6 block of ``d.M``, with T = blockdiag(R^T, I) mapping free-joint velocity (world
    linear, body angular) to body velocity, and the factor ``d.qLD`` / ``d.qLDiagInv`` is
@@ -23,7 +27,9 @@ What the hook does, at MuJoCo's passive stage (MuJoCo body frame x fwd, y port, 
    T^T M_A T and refactors the 6x6 block (about 200 flops instead of a whole
    ``mj_factorM``; a hull below other joints gets ``mj_factorM``). The term from
    differentiating T, -T^T M_A c with c = (-omega x v_body, 0), goes to
-   ``qfrc_passive``; optional Munk terms too. Everything after the passive stage
+   ``qfrc_passive`` (in a current: with the velocity through the water, and the current's
+   change along the path subtracted from c); optional Munk terms too. Everything after the
+   passive stage
    (constraint solver, implicit integrators, every RK4 stage) then uses the augmented
    matrix: the added mass is exact, not a force lagged by one step
    (``docs/added_mass.md#mass-matrix``).
