@@ -381,7 +381,8 @@ class Simulation:
         # or the energy is metered: the careful pass from the same start, sample by sample,
         # raises naming the step
         rows = np.empty((nsamples + 1, len(self.columns)))
-        for k, row in enumerate(self._rows(nper, nsamples, sample, None)):
+        metered = progress if self.meter is not None else None  # the fast pass reported its own
+        for k, row in enumerate(self._rows(nper, nsamples, sample, metered)):
             rows[k] = row
         return rows
 
