@@ -247,14 +247,11 @@ def _set_actuators(spec, params: VehicleParams):
     prop.biasprm[0:3] = [0.0, 0.0, -kv]
 
 
-#: actuators that get rate-limited dynamics with ``actuator_dynamics``, and the ``power``
-#: key of their speed limit
-DYNAMIC_ACTUATORS = {"dB": "pump_rate", "dlp": "pitch_speed", "delta_r": "roll_speed"}
-
-
 def actuator_rates(params: VehicleParams) -> dict[str, float]:
-    """Each dynamic actuator's speed limit in its control's unit per second: the pump's flow
-    as net buoyancy (N/s: rho g Q), the pitch mass (m/s) and the roll pendulum (rad/s)."""
+    """The actuators that get rate-limited dynamics with ``actuator_dynamics``, and each one's
+    speed limit in its control's unit per second, from the vehicle's ``power`` section: the
+    pump's flow as net buoyancy (N/s: rho g Q), the pitch mass (m/s), the roll pendulum
+    (rad/s)."""
     p = params.power
     return {"dB": p["pump_rate"] * 1e-6 * params.rho * params.g,
             "dlp": p["pitch_speed"], "delta_r": p["roll_speed"]}
