@@ -53,22 +53,25 @@ def _reference(model, x):
     return data
 
 
-def test_the_hulls_block_is_refactored_exactly_as_a_whole_refactorisation():
-    sim, states = _states(implicit_damping=False)  # M_A alone (the damping term: below)
-    model = sim.model
-    assert model.numeric_data[hook.H_ROOT] == 1.0
+def _assert_whole_refactorisation(model, states, rtol_m):
     for x in states:
         data = mujoco.MjData(model)
         mujoco.mj_setState(model, data, x, KIND)
         mujoco.mj_forward(model, data)
         ref = _reference(model, x)
         scale = np.abs(ref.qLD).max()
-        assert np.allclose(data.M, ref.M, rtol=1e-15, atol=1e-13 * scale)
+        assert np.allclose(data.M, ref.M, rtol=rtol_m, atol=1e-13 * scale)
         assert np.abs(data.qLD - ref.qLD).max() <= 1e-12 * scale
         assert np.allclose(data.qLDiagInv, ref.qLDiagInv, rtol=1e-12, atol=0)
         # and the accelerations MuJoCo solves with that factor
         ref_qacc = np.linalg.solve(_dense(model, ref.M), data.qfrc_smooth + data.qfrc_constraint)
         assert np.allclose(data.qacc, ref_qacc, rtol=1e-10, atol=1e-12)
+
+
+def test_the_hulls_block_is_refactored_exactly_as_a_whole_refactorisation():
+    sim, states = _states(implicit_damping=False)  # M_A alone (the damping term: below)
+    assert sim.model.numeric_data[hook.H_ROOT] == 1.0
+    _assert_whole_refactorisation(sim.model, states, 1e-15)
 
 
 def test_a_full_added_mass_matrix_is_added_exactly():
@@ -82,14 +85,7 @@ def test_a_full_added_mass_matrix_is_added_exactly():
     full = g @ g.T + 6 * np.eye(6)
     model.numeric_data[hook.H_MA:hook.H_MA + 36] = full.reshape(36)
     assert full[0, 1] != 0.0  # the general path
-    for x in states:
-        data = mujoco.MjData(model)
-        mujoco.mj_setState(model, data, x, KIND)
-        mujoco.mj_forward(model, data)
-        ref = _reference(model, x)
-        scale = np.abs(ref.qLD).max()
-        assert np.allclose(data.M, ref.M, rtol=1e-14, atol=1e-13 * scale)
-        assert np.abs(data.qLD - ref.qLD).max() <= 1e-12 * scale
+    _assert_whole_refactorisation(model, states, 1e-14)
 
 
 def _dense(model, M):

@@ -442,38 +442,29 @@ MODEL_SIZES = ("nq", "nv", "nu", "nM", "nC", "nuserdata", "nnumeric", "nnumericd
 OPTION_FIELDS = {"timestep": "mjtNum", "integrator": "int"}  # of mjModel.opt
 
 
+def _declared(struct: str, name: str, ctype: str) -> None:
+    declared = str(_field(struct, name).type)
+    if declared != ctype:
+        raise RuntimeError(f"petrel_mj.engine.hook: {struct}.{name} is declared "
+                           f"'{declared}', the hook reads it as '{ctype}'")
+
+
 def hook_offsets() -> dict:
     """``{(struct, field): byte offset}`` of every field the hook reads, its C type checked."""
+    fields = [("mjData", name, "mjtNum *") for name in DATA_ARRAYS]
+    fields += [("mjModel", name, "mjtNum *") for name in MODEL_ARRAYS]
+    fields += [("mjModel", name, "int *") for name in MODEL_INT_ARRAYS]
+    fields += [("mjModel", name, "mjtSize") for name in MODEL_SIZES]
+    fields += [("mjModel", name, ctype) for name, ctype in ACT_MODEL_ARRAYS.items()]
+    fields += [("mjData", name, ctype) for name, ctype in DATA_SCALARS.items()]
     out = {}
-    for struct, names, ctype in (("mjData", DATA_ARRAYS, "mjtNum *"),
-                                 ("mjModel", MODEL_ARRAYS, "mjtNum *"),
-                                 ("mjModel", MODEL_INT_ARRAYS, "int *"),
-                                 ("mjModel", MODEL_SIZES, "mjtSize")):
-        for name in names:
-            declared = str(_field(struct, name).type)
-            if declared != ctype:
-                raise RuntimeError(f"petrel_mj.engine.hook: {struct}.{name} is declared "
-                                   f"'{declared}', the hook reads it as '{ctype}'")
-            out[(struct, name)] = offset_of(struct, name)
-    for name, ctype in ACT_MODEL_ARRAYS.items():
-        declared = str(_field("mjModel", name).type)
-        if declared != ctype:
-            raise RuntimeError(f"petrel_mj.engine.hook: mjModel.{name} is declared "
-                               f"'{declared}', the hook reads it as '{ctype}'")
-        out[("mjModel", name)] = offset_of("mjModel", name)
-    for name, ctype in DATA_SCALARS.items():
-        declared = str(_field("mjData", name).type)
-        if declared != ctype:
-            raise RuntimeError(f"petrel_mj.engine.hook: mjData.{name} is declared "
-                               f"'{declared}', the hook reads it as '{ctype}'")
-        out[("mjData", name)] = offset_of("mjData", name)
+    for struct, name, ctype in fields:
+        _declared(struct, name, ctype)
+        out[(struct, name)] = offset_of(struct, name)
     if str(_field("mjModel", "opt").type) != "mjOption":
         raise RuntimeError("petrel_mj.engine.hook: mjModel.opt is not an mjOption")
     for name, ctype in OPTION_FIELDS.items():
-        declared = str(_field("mjOption", name).type)
-        if declared != ctype:
-            raise RuntimeError(f"petrel_mj.engine.hook: mjOption.{name} is declared "
-                               f"'{declared}', the hook reads it as '{ctype}'")
+        _declared("mjOption", name, ctype)
         out[("mjOption", name)] = offset_of("mjModel", "opt") + offset_of("mjOption", name)
     return out
 
