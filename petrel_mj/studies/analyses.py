@@ -1,4 +1,4 @@
-"""Analyses of the shipped studies of the paper's conclusions.
+"""Analyses of the shipped studies: the paper's conclusions, and the transit energy study.
 
 Each analysis reads the finished designs of its study (``report: {analysis: NAME}``),
 writes its extra plots into the output folder and returns the "Findings" markdown of
@@ -7,6 +7,7 @@ up by the names the shipped study files give them.
 """
 from __future__ import annotations
 
+import inspect
 import itertools
 import math
 from pathlib import Path
@@ -19,6 +20,8 @@ from petrel_mj.analysis.equilibrium import eq12_dlp
 from petrel_mj.analysis.experiments import simulate
 from petrel_mj.params import bladder_dB, from_dict
 from petrel_mj.studies.formatting import md_table, pyplot, save_figure
+from petrel_mj.tasks import transit as transit_task
+from petrel_mj.tasks.controllers import TransitBaseline
 
 #: Fig. 6 and Fig. 5 diameters, m
 RUDDER_DIAMETER = paper.target("helix_rudder", "diameter_m").value
@@ -309,4 +312,311 @@ def steering(study, records, out_dir: Path):
     return "\n".join(md), [effort_png, energy_png]
 
 
-ANALYSES = {"bladder_position": bladder_position, "wings": wings, "steering": steering}
+# ------------------------------------------------------------------------- transit energy
+#: relative margin by which a mode must beat another's range per kJ to count as better
+TRANSIT_MARGIN = 0.005
+_MODES = ("glide", "thrust", "hybrid")
+
+
+def _transit_cases(study) -> dict:
+    """{scenario: (direction, current speed m/s)} of the study's transit scenarios; the
+    direction is "still" (no current), "head" (against the first leg) or "cross" (across
+    it); scenarios with a current in another direction are left out."""
+    out = {}
+    for name, sc in study.scenarios.items():
+        settings = sc["settings"]
+        if sc["kind"] != "task" or settings.get("name") != "transit":
+            continue
+        options = {**transit_task.Transit.defaults, **(settings.get("options") or {})}
+        first = np.asarray(options["waypoints"], float).reshape(-1, 2)[0]
+        ahead = first / np.linalg.norm(first)
+        xi, _eta, zeta = np.asarray(options["current"], float).reshape(3)
+        plan = np.array([xi, -zeta])  # plan view (x, y) = (xi, -zeta)
+        speed = float(np.linalg.norm(plan))
+        along = float(plan @ ahead)
+        across = float(ahead[0] * plan[1] - ahead[1] * plan[0])
+        if speed < 1e-12:
+            out[name] = ("still", 0.0)
+        elif along < 0 and abs(across) <= 1e-9 * speed:
+            out[name] = ("head", speed)
+        elif abs(along) <= 1e-9 * speed:
+            out[name] = ("cross", speed)
+    return out
+
+
+def _transit_limit(study, scenario) -> tuple[float, float]:
+    """(route length m, episode length s) of a transit scenario: its seconds, at most the
+    task's time limit."""
+    settings = study.scenarios[scenario]["settings"]
+    waypoints = (settings.get("options") or {}).get("waypoints", transit_task.DEFAULT_WAYPOINTS)
+    limit = transit_task.time_limit_for(waypoints)
+    seconds = settings.get("seconds")
+    return transit_task.route_length(waypoints), limit if seconds is None else min(seconds, limit)
+
+
+def _hybrid_switch(direction: str) -> float | None:
+    """The current (m/s) at which TransitBaseline's hybrid turns the propeller on: the glide's
+    predicted speed over ground glide_speed cos(crab) + along-track current falls below
+    hybrid_threshold (defaults of the controller)."""
+    v, threshold, max_crab = (_controller(k) for k in ("glide_speed", "hybrid_threshold", "max_crab"))
+    if direction == "head":
+        return v - threshold
+    crab = math.acos(min(1.0, threshold / v))
+    return v * math.sin(min(crab, max_crab))
+
+
+def _controller(name: str):
+    """The default of a TransitBaseline option."""
+    return inspect.signature(TransitBaseline).parameters[name].default
+
+
+def transit_energy(study, records, out_dir: Path):
+    cases = _transit_cases(study)
+    modes = [m for m in _MODES if any(r["mode"] == m for r in records)]
+    by = {r["mode"]: r for r in records if r["status"] == "ok"}
+    still = next((n for n, (d, _u) in cases.items() if d == "still"), None)
+    length, seconds = _transit_limit(study, next(iter(cases)))
+    both = "glide" in modes and "thrust" in modes
+
+    def value(mode, scen, metric):
+        r = by.get(mode)
+        x = r.get(f"{scen}.{metric}") if r else None
+        return x if _finite(x) else math.nan
+
+    def arrived(mode, scen):
+        return value(mode, scen, "reached") >= 0.5
+
+    # per direction: the speeds (still water first), the range per kJ of each mode, crossings
+    directions = [d for d in ("head", "cross") if any(c[0] == d for c in cases.values())]
+    found = {}
+    for direction in directions:
+        pts = ([(0.0, still)] if still else []) + sorted((u, n) for n, (d, u) in cases.items()
+                                                          if d == direction)
+        us = [u for u, _n in pts]
+        rpe = {m: [value(m, n, "range_per_energy") for _u, n in pts] for m in modes}
+        f = found[direction] = {"pts": pts, "us": us, "rpe": rpe, "crossover": None, "bracket": None}
+        if both:
+            diff = [t - g for g, t in zip(rpe["glide"], rpe["thrust"])]
+            f["crossover"] = _crossing(us, diff, 0.0)
+            f["bracket"] = next(((a, b) for a, b in itertools.pairwise(range(len(us)))
+                                 if diff[a] < 0 <= diff[b]), None)
+        if "glide" in modes:
+            f["zero"] = _crossing(us, rpe["glide"], 0.0)
+            f["half"] = _crossing(us, rpe["glide"], 0.5 * rpe["glide"][0]) if still else None
+            f["miss"] = next(((u, n) for u, n in pts if not arrived("glide", n)), None)
+            f["last"] = max((u for u, n in pts if arrived("glide", n)
+                             and (f["miss"] is None or u < f["miss"][0])), default=None)
+        if "hybrid" in modes:
+            f["hybrid"] = []
+            for (u, n), *r in zip(pts, *(rpe[m] for m in modes)):
+                prop, time = value("hybrid", n, "propeller_time"), value("hybrid", n, "mission_time")
+                kind = "glide" if prop == 0 else "thrust" if prop >= time - 1.0 else "mixed"
+                f["hybrid"].append((u, n, kind, dict(zip(modes, r)), prop, time))
+
+    def speed(x):
+        return "beyond the grid" if x is None else f"{x:.3g} m/s"
+
+    md = []
+    # in short
+    short = []
+    if still and both:
+        g, t = value("glide", still, "range_per_energy"), value("thrust", still, "range_per_energy")
+        short.append(f"Still water: the glide makes {g:.1f} m per kJ, the propeller {t:.1f} m per kJ; "
+                     f"the glide goes {g / t:.1f} times as far per kJ.")
+        def each(key, when, never):
+            return " and ".join(
+                (when.format(d=d, u=f"{found[d][key]:.3g}") if found[d][key] is not None else
+                 never.format(d=d, u=f"{found[d]['us'][-1]:g}")) for d in directions)
+
+        for d in directions:
+            found[d]["miss_u"] = found[d]["miss"][0] if found[d]["miss"] else None
+        short.append("Thrust beats glide per kJ "
+                     + each("crossover", "from a {d} current of {u} m/s on", "in no {d} current up to {u} m/s") + ".")
+        short.append(f"The glide stops arriving within the task's {seconds:g} s "
+                     + each("miss_u", "at a {d} current of {u} m/s", "in no {d} current up to {u} m/s")
+                     + "; its progress per kJ collapses to zero "
+                     + each("zero", "at {u} m/s in the {d} current", "in no {d} current up to {u} m/s")
+                     + " (beyond that the current carries it away from the waypoint).")
+    if "hybrid" in modes and both:
+        beats = [(d, u, r) for d in directions for u, _n, _k, r, _p, _t in found[d]["hybrid"]
+                 if r["hybrid"] > max(r["glide"], r["thrust"]) * (1 + TRANSIT_MARGIN)]
+        if beats:
+            short.append("The hybrid beats both at " + ", ".join(f"{d} {u:g} m/s ({r['hybrid']:.1f} against "
+                         f"glide {r['glide']:.1f}, thrust {r['thrust']:.1f} m/kJ)" for d, u, r in beats) + ".")
+        else:
+            gaps = [(r["hybrid"] / max(r["glide"], r["thrust"]) - 1, d, u, n)
+                    for d in directions for u, n, _k, r, _p, _t in found[d]["hybrid"]]
+            gap, d, u, n = min(gaps)
+            short.append(f"The hybrid beats both nowhere (by more than {100 * TRANSIT_MARGIN:g} %): it takes the "
+                         "glide's numbers below its switch and the propeller's above it, so it follows the "
+                         "better of the two except next to the switch, where it falls at most "
+                         f"{-100 * gap:.0f} % short of the better one ({d} {u:g} m/s"
+                         + (", a glide that does not arrive)." if not arrived("glide", n) else ")."))
+        short.append(None)  # the hybrid among the modes that arrive, below
+    misses = []
+    if "hybrid" in modes:
+        for d in directions:
+            for u, n in found[d]["pts"]:
+                done = [value(m, n, "range_per_energy") for m in modes if arrived(m, n)]
+                if done and not (arrived("hybrid", n) and value("hybrid", n, "range_per_energy")
+                                 >= (1 - TRANSIT_MARGIN) * max(done)):
+                    misses.append(f"{d} {u:g} m/s")
+    among = ("Counting only the modes that arrive, the hybrid is the most economical at every current"
+             + (" except " + ", ".join(misses) if misses else "") + ".")
+    short = [among if x is None else x for x in short]
+    if short:
+        md += ["**In short.**", ""] + [f"- {x}" for x in short] + [""]
+    # still water
+    if still and both:
+        def pace(mode):
+            time = value(mode, still, "mission_time")
+            return (1000.0 * value(mode, still, "energy_used") / time,
+                    value(mode, still, "route_progress") / time)
+
+        (pg, vg), (pt, vt) = pace("glide"), pace("thrust")
+        hotel = float(_base_params(study).power["hotel"])
+        md += [f"**Still water.** The glide uses {pg:.2f} W on average (the {hotel:g} W hotel load, the pump "
+               f"at every tooth, the servos) and makes {vg:.3f} m/s over ground; the propeller uses "
+               f"{pt:.1f} W for {vt:.2f} m/s. Per kJ the glide goes "
+               f"{g / t:.1f} times as far, the propeller {vt / vg:.1f} times as fast.", ""]
+    # each direction
+    for direction in directions:
+        f = found[direction]
+        us, rpe, pts = f["us"], f["rpe"], f["pts"]
+        parts = [{"head": "**Head current (against the route).**", "cross": "**Cross current.**"}[direction]]
+        if f["bracket"]:
+            a, b = f["bracket"]
+            parts.append(f"Thrust beats glide per kJ from {speed(f['crossover'])} on (linear between the "
+                         f"grid's {us[a]:g} and {us[b]:g} m/s: glide {rpe['glide'][a]:.1f} to "
+                         f"{rpe['glide'][b]:.1f}, thrust {rpe['thrust'][a]:.1f} to {rpe['thrust'][b]:.1f} m/kJ).")
+        elif both:
+            parts.append(f"Thrust does not beat glide per kJ up to {us[-1]:g} m/s.")
+        if "glide" in modes:
+            if f["miss"] is None:
+                parts.append(f"The glide arrives at every current up to {us[-1]:g} m/s.")
+            else:
+                u, n = f["miss"]
+                parts.append(f"The glide stops arriving within the {seconds:g} s time limit at {u:g} m/s "
+                             f"({value('glide', n, 'route_progress'):.0f} of {length:g} m)")
+                if f["last"] is not None:
+                    i = us.index(f["last"])
+                    parts[-1] += (f"; at {f['last']:g} m/s it still arrived, in "
+                                  f"{value('glide', pts[i][1], 'mission_time'):.0f} s")
+                parts[-1] += "."
+            if f["zero"] is not None:
+                lo = min(rpe["glide"])
+                why = ("where the head current matches the glide's mean speed through the water"
+                       if direction == "head" else
+                       f"where the crab angle (limited to the controller's {_controller('max_crab'):g} rad) "
+                       "no longer holds the "
+                       "line and the glider drifts downstream faster than it closes on the waypoint")
+                parts.append((f"Its progress per kJ halves at {speed(f['half'])} and " if f.get("half") else
+                              "Its progress per kJ ") + f"collapses to zero at {speed(f['zero'])}, {why}"
+                             + (f"; beyond it the glide loses ground ({lo:.1f} m/kJ at {us[-1]:g} m/s)."
+                                if lo < 0 else "."))
+        if "thrust" in modes and us[0] == 0.0:
+            t0, t1 = rpe["thrust"][0], rpe["thrust"][-1]
+            parts.append(f"The propeller keeps {100 * t1 / t0:.0f} % of its still-water range per kJ at "
+                         f"{us[-1]:g} m/s ({t0:.1f} to {t1:.1f} m/kJ)"
+                         + (" and arrives at every current." if all(arrived("thrust", n) for _u, n in pts)
+                            else "."))
+        if direction == "cross" and "glide" in modes:
+            parts.append(f"The glide's largest distance from the line is "
+                         f"{value('glide', pts[0][1], 'max_cross_track'):.1f} m at {us[0]:g} m/s and "
+                         f"{value('glide', pts[-1][1], 'max_cross_track'):.0f} m at {us[-1]:g} m/s.")
+        md += [" ".join(parts), ""]
+    # the hybrid
+    if "hybrid" in modes and both:
+        for direction in directions:
+            items = found[direction]["hybrid"]
+            glides = [u for u, _n, k, *_ in items if k == "glide"]
+            thrusts = [u for u, _n, k, *_ in items if k == "thrust"]
+            said = []
+            if glides:
+                said.append(f"glides all the way (the glide's numbers) up to {max(glides):g} m/s")
+            if thrusts:
+                said.append(f"runs the propeller all the way (the thrust's numbers) from {min(thrusts):g} m/s")
+            switch, crossover = _hybrid_switch(direction), found[direction]["crossover"]
+            text = (f"**Hybrid, {direction} current.** It " + " and ".join(said)
+                    + f". Its switch (the glide's predicted speed over ground, {_controller('glide_speed'):g} m/s "
+                    f"cos(crab) + the along-track current, falls below {_controller('hybrid_threshold'):g} m/s) "
+                    f"lies at {speed(switch)}")
+            if crossover is not None:
+                text += (f", {'just ' if abs(switch - crossover) < 0.05 else ''}"
+                         f"{'below' if switch < crossover else 'above'} the energy crossover at {speed(crossover)}")
+            text += "."
+            notes = []
+            for u, n, kind, r, prop, time in items:
+                best = max(r["glide"], r["thrust"])
+                other = "glide" if r["glide"] > r["thrust"] else "thrust"
+                if kind == "mixed":
+                    notes.append(f"at {u:g} m/s it glides, then runs the propeller for {prop:.0f} of {time:.0f} s: "
+                                 f"{r['hybrid']:.1f} m/kJ against the glide's {r['glide']:.1f} and the "
+                                 f"propeller's {r['thrust']:.1f}"
+                                 + (", and it arrives where the glide does not" if arrived("hybrid", n)
+                                    and not arrived("glide", n) else ""))
+                elif r["hybrid"] < best * (1 - TRANSIT_MARGIN):
+                    notes.append(f"at {u:g} m/s it runs the propeller for {r['hybrid']:.1f} m/kJ where the {other} "
+                                 f"made {best:.1f} m/kJ" + (f", but without arriving ({value(other, n, 'route_progress'):.0f} m)"
+                                                            if not arrived(other, n) else ""))
+                if not arrived("hybrid", n) and any(arrived(m, n) for m in modes):
+                    notes.append(f"at {u:g} m/s it keeps gliding and, like the glide, does not arrive "
+                                 f"({value('hybrid', n, 'route_progress'):.0f} m)")
+            if notes:
+                joined = "; ".join(notes)
+                text += " " + joined[0].upper() + joined[1:] + "."
+            md += [text, ""]
+    # tables
+    for direction in directions:
+        f = found[direction]
+        rows = []
+        for i, (u, n) in enumerate(f["pts"]):
+            vals = {m: f["rpe"][m][i] for m in modes}
+            rows.append([f"{u:g}"] + [vals[m] for m in modes]
+                        + [max(vals, key=lambda m: vals[m]), ", ".join(m for m in modes if arrived(m, n)) or "none"]
+                        + ([value("glide", n, "route_progress")] if "glide" in modes else [])
+                        + ([f"{value('hybrid', n, 'propeller_time'):.0f} of "
+                            f"{value('hybrid', n, 'mission_time'):.0f}"] if "hybrid" in modes else []))
+        header = (["current [m/s]"] + [f"{m} [m/kJ]" for m in modes] + ["most per kJ", "arrived"]
+                  + (["glide progress [m]"] if "glide" in modes else [])
+                  + (["hybrid propeller [s of s]"] if "hybrid" in modes else []))
+        md += [f"Range per kJ (route progress over energy used) in a {direction} current, {length:g} m route, "
+               f"{seconds:g} s at most:", "", md_table(header, rows), ""]
+    # the plot: range per kJ and progress against the current speed, a column per direction
+    files = []
+    if directions:
+        plt = pyplot()
+        fig, axes = plt.subplots(2, len(directions), figsize=(5.2 * len(directions), 7.6), squeeze=False)
+        styles = {"glide": ("o", "tab:blue", "-"), "thrust": ("s", "tab:red", "-"), "hybrid": ("^", "tab:green", "--")}
+        for j, direction in enumerate(directions):
+            f = found[direction]
+            for row, metric, unit in ((0, "range_per_energy", "range per energy [m/kJ]"),
+                                      (1, "route_progress", "route progress [m]")):
+                ax = axes[row][j]
+                for m in modes:
+                    marker, color, ls = styles[m]
+                    size = 8 if m == "hybrid" else 5
+                    ys = [value(m, n, metric) for _u, n in f["pts"]]
+                    ax.plot(f["us"], ys, ls=ls, color=color, lw=1.2, label=m, ms=size, marker=marker, mfc="none")
+                    hit = [(u, y) for (u, n), y in zip(f["pts"], ys) if arrived(m, n)]
+                    if hit:
+                        ax.plot(*zip(*hit), marker, color=color, ms=size, ls="none", alpha=0.6)
+                ax.axhline(0.0, color="0.5", lw=0.8)
+                if row == 0 and f["crossover"] is not None:
+                    ax.axvline(f["crossover"], color="0.3", ls=":", lw=1)
+                    ax.annotate(f"thrust > glide\nfrom {f['crossover']:.3g} m/s", (f["crossover"], ax.get_ylim()[1]),
+                                xytext=(4, -28), textcoords="offset points", fontsize=7)
+                ax.set_xlabel(f"{direction} current speed [m/s]")
+                ax.set_ylabel(unit)
+                ax.grid(alpha=0.3)
+                if row == 0:
+                    ax.set_title(f"{direction} current: filled = arrived, hollow = not", fontsize=9)
+                    ax.legend(fontsize=8)
+        fig.suptitle(f"transit, {length:g} m route: range per kJ against the current speed", fontsize=10)
+        files.append(save_figure(fig, out_dir / "range_per_energy_vs_current.png"))
+    return "\n".join(md), files
+
+
+ANALYSES = {"bladder_position": bladder_position, "wings": wings, "steering": steering,
+            "transit_energy": transit_energy}
+

@@ -42,6 +42,12 @@ Metric definitions (see :data:`METRICS` for units):
   settling_time = time after which the pitch stays within settle_band |final| of the
   final value (inf if it has not settled at the end); rise_time = 10 % to 90 % of final.
 - pitch_per_elevator = pitch_reached / delta_h (deg per deg).
+- transit task (:class:`petrel_mj.tasks.controllers.TransitBaseline`): range_per_energy =
+  route_progress / energy_used in m/kJ (0 when no energy was used), route_progress the
+  route length minus the distance still to go along the route at the end (m, negative
+  when the current pushed the vehicle back), energy_used the energy meter's electrical
+  energy in kJ (pump, servos, fins, propeller and hotel load); mission_time runs to the
+  arrival or the time limit.
 - pitch_mass_travel = |dlp| from the neutral position (m); bladder_volume = |dB| / (rho g)
   in cm^3; feasible = 1 when the solved controls lie inside Table I, else 0.
 - steering_effort = max(|delta_r| / delta_r_max, |delta_v| / delta_v_max): the steering
@@ -132,13 +138,27 @@ METRICS: dict[str, MetricInfo] = {
     "score": MetricInfo("-", "mean reward of the episode", frozenset({"task"})),
     "time_to_bottom": MetricInfo("s", "profile task: time to the bottom", frozenset({"task"})),
     "vertical_speed": MetricInfo("m/s", "profile task: median vertical speed", frozenset({"task"})),
-    "max_depth": MetricInfo("m", "profile task: deepest point", frozenset({"task"})),
+    "max_depth": MetricInfo("m", "profile and transit tasks: deepest point", frozenset({"task"})),
     "depth_error": MetricInfo("m", "depth_hold task: max error after settling", frozenset({"task"})),
     "mean_depth": MetricInfo("m", "depth_hold task: mean depth after settling", frozenset({"task"})),
     "distance_to_b": MetricInfo("m", "waypoint task: distance to B at the end", frozenset({"task"})),
-    "mission_time": MetricInfo("s", "waypoint task: time of the episode", frozenset({"task"})),
+    "mission_time": MetricInfo("s", "waypoint and transit tasks: time of the episode (to arrival or "
+                               "the time limit)", frozenset({"task"})),
     "path_length": MetricInfo("m", "waypoint task: horizontal path length", frozenset({"task"})),
     "legs_done": MetricInfo("-", "mode_switch task: legs reached", frozenset({"task"})),
+    "range_per_energy": MetricInfo("m/kJ", "transit task: route progress per electrical energy "
+                                   "used (hotel load included)", frozenset({"task"})),
+    "route_progress": MetricInfo("m", "transit task: route length - distance still to go along "
+                                 "the route (negative if pushed back)", frozenset({"task"})),
+    "energy_used": MetricInfo("kJ", "transit task: electrical energy of the episode (pump, servos, "
+                              "fins, propeller, hotel)", frozenset({"task"})),
+    "reached": MetricInfo("-", "transit task: 1 if the last waypoint was reached, else 0",
+                          frozenset({"task"})),
+    "surfacings": MetricInfo("-", "transit task: arrivals at the surface (the launch's included)",
+                             frozenset({"task"})),
+    "propeller_time": MetricInfo("s", "transit task: time with the propeller on", frozenset({"task"})),
+    "max_cross_track": MetricInfo("m", "transit task: largest distance from the active leg's line",
+                                  frozenset({"task"})),
 }
 for _i in ("f_u", "f_v", "f_w", "f_p", "f_q", "f_r"):
     _u = "m/s^2" if _i in ("f_u", "f_v", "f_w") else "rad/s^2"
@@ -162,6 +182,11 @@ TASK_METRICS: dict[str, dict[str, tuple[str, float]]] = {
     "waypoint": {"distance_to_b": ("distance_to_b_m", 1.0), "mission_time": ("time_s", 1.0),
                  "path_length": ("path_length_m", 1.0)},
     "mode_switch": {"legs_done": ("legs_done", 1.0)},
+    "transit": {"range_per_energy": ("range_per_energy_m_per_kJ", 1.0), "route_progress": ("distance_m", 1.0),
+                "energy_used": ("energy_J", 1e-3), "mission_time": ("time_s", 1.0),
+                "reached": ("reached", 1.0), "surfacings": ("surfacings", 1.0),
+                "propeller_time": ("propeller_time_s", 1.0), "max_depth": ("max_depth_m", 1.0),
+                "max_cross_track": ("max_cross_track_m", 1.0)},
 }
 
 
