@@ -213,8 +213,8 @@ class Environment:
         if self.water is not None:
             return self.water
         hull = params.hull
-        if hull.get("compressibility", 0.0) or hull.get("thermal_expansion", 0.0):
-            return Water.constant(params.rho, params.g, hull.get("reference_temperature", 20.0),
+        if hull["compressibility"] or hull["thermal_expansion"]:
+            return Water.constant(params.rho, params.g, hull["reference_temperature"],
                                   source=f"{params.source}: environment.rho")
         return None
 
@@ -232,17 +232,16 @@ class Environment:
                  | (henv.ENV_SURFACE if self.surface else 0))
         head = np.zeros(henv.E_HEAD)
         head[henv.E_FLAGS] = flags
-        head[henv.E_RADIUS] = hull.get("radius", 0.138)
-        head[henv.E_HALF] = 0.5 * hull.get("length", params.L)
+        head[henv.E_RADIUS] = hull["radius"]
+        head[henv.E_HALF] = 0.5 * hull["length"]
         head[henv.E_RHO_REF] = params.rho
         head[henv.E_G] = params.g
         parts = [head]
         if self.current is not None:
             parts.append(self.current.packed())
         if water is not None:
-            kappa = hull.get("compressibility", 0.0)
-            alpha = hull.get("thermal_expansion", 0.0)
-            t_ref = hull.get("reference_temperature", 20.0)
+            kappa, alpha = hull["compressibility"], hull["thermal_expansion"]
+            t_ref = hull["reference_temperature"]
             factor = (1.0 - kappa * water.pressure) * (1.0 + alpha * (water.temperature - t_ref))
             parts += [water.eta, water.rho, factor, water.pressure]
         out = np.concatenate(parts)

@@ -190,10 +190,9 @@ class Physics(mujoco.Physics):
         q = self.data.qpos
         j = self.index.joint_qpos
         fins = q[self._fin_qpos]
-        db = self.index.actuator["dB"]
-        act = self.model.actuator_actadr[db]
+        act = hook.bladder_act(self.model.ptr)
         return np.array([
-            self.data.act[act] if self.model.actuator_dyntype[db] else self.data.ctrl[db],
+            self.data.act[act] if act >= 0 else self.data.ctrl[self.index.actuator["dB"]],
             q[j["pitch_shift"]],
             q[j["roll"]],
             self.data.qvel[self.index.joint_dof["propeller"]] / (2 * math.pi),

@@ -37,13 +37,10 @@ class EnergyMeter:
         self._db, self._dlp, self._roll = a["dB"], a["dlp"], a["delta_r"]
         self._fins = (a["delta_h"], a["delta_v"])
         self._n = a["n"]
-        self._db_act = (int(model.actuator_actadr[self._db])
-                        if model.actuator_dyntype[self._db] else -1)
+        self._db_act = hook.bladder_act(model)
         self._c = params.hydro_vector()
-        block = model.numeric_data
-        start = int(block[hook.H_ENV])
-        self._env = np.array(block[start:int(block[hook.H_SIZE])])
-        self._sizes = tuple(int(x) for x in block[hook.H_ENV_SIZES:hook.H_ENV_SIZES + 5])
+        section, self._sizes = hook.environment_section(model)
+        self._env = np.array(section)  # a copy: the meter reads it at every step
         self._db_range = params.control_ranges["dB"]
         self._n_range = params.control_ranges["n"]
         p = params.power

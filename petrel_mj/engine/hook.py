@@ -1217,6 +1217,12 @@ def environment_section(model: mujoco.MjModel) -> tuple[np.ndarray, tuple]:
     return block[start:end], tuple(int(x) for x in block[H_ENV_SIZES:H_ENV_SIZES + 5])
 
 
+def bladder_act(model: mujoco.MjModel) -> int:
+    """The act address from which the hook reads the bladder's net buoyancy, or -1 when the
+    bladder follows its control at once (no actuator dynamics)."""
+    return int(model.numeric_data[H_ACT_DB]) - 1
+
+
 def water_velocity(model: mujoco.MjModel, time: float, position) -> np.ndarray:
     """The current (xi, eta, zeta) in m/s that the model's hook applies at ``time`` and earth
     ``position`` (xi, eta, zeta): zero in still water."""
