@@ -574,8 +574,13 @@ def _mujoco_library():
 # --------------------------------------------------------------------------- hook body
 # Not cached on disk: the compiled code inlines the force functions of petrel_mj.hydro, and
 # numba's cache only notices changes to this file, so an edited force model would keep
-# running its old code (seen). Compiling it costs about 1 s per process.
-@njit(cache=False)
+# running its old code (seen). Compiling it costs a few seconds per process.
+# fastmath "contract" only: a * b + c may become one fused multiply-add (one rounding
+# instead of two; no reordering, no assumption about NaN or infinity). Counted by callgrind
+# in situ (RK4, 1000 steps) it takes 9 % off the hook's instructions (2,085 to 1,903 a call).
+# The forces then differ from the uncontracted pure functions of petrel_mj.hydro by a
+# rounding (about 1e-16 relative), far below every tolerance the reference solver is held to.
+@njit(cache=False, fastmath={"contract"})
 def apply_block(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, damping_dt, act,
                 time):
     """Apply the hydrodynamics of one block to one state (forces into ``qfrc``, added mass
