@@ -578,8 +578,9 @@ def _mujoco_library():
 # fastmath "contract" only: a * b + c may become one fused multiply-add (one rounding
 # instead of two; no reordering, no assumption about NaN or infinity). Counted by callgrind
 # in situ (RK4, 1000 steps) it takes 9 % off the hook's instructions (2,085 to 1,903 a call).
-# The forces then differ from the uncontracted pure functions of petrel_mj.hydro by a
-# rounding (about 1e-16 relative), far below every tolerance the reference solver is held to.
+# Against the uncontracted build, 200 states of the roll helix differ by at most 3.6e-16 of
+# the largest passive force and 6e-13 of the largest acceleration (the stiff servos amplify
+# it), far below every tolerance the reference solver is held to.
 @njit(cache=False, fastmath={"contract"})
 def apply_block(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, damping_dt, act,
                 time):
