@@ -19,7 +19,7 @@ import numpy as np
 from petrel_mj.hydro import layout
 from petrel_mj.hydro.added_mass import added_mass_matrix
 from petrel_mj.errors import ControlError, ParameterError
-from petrel_mj.yaml_input import InputError, load_file, one_line, quote
+from petrel_mj.yaml_input import InputError, one_line, parse, quote, read_text
 
 from petrel_mj.resources import mjcf_path
 
@@ -369,14 +369,31 @@ def from_dict(raw: Mapping[str, Any], source: str = "<dict>") -> VehicleParams:
     return params
 
 
+#: parsed vehicle files by (source, text): a text is parsed once (parsing is ~95 % of load()'s
+#: time), an edited file is parsed anew, and each load validates anew
+_PARSED: dict[tuple, Any] = {}
+_PARSED_MAX = 16
+
+
+def _parsed(path: Path):
+    try:  # the rules of every input file: petrel_mj.yaml_input
+        text = read_text(path, "vehicle file")
+        key = (str(path), text)
+        data = _PARSED.get(key)
+        if data is None:
+            data = parse(text, str(path)).data
+            if len(_PARSED) >= _PARSED_MAX:
+                _PARSED.pop(next(iter(_PARSED)))
+            _PARSED[key] = data
+    except InputError as exc:
+        raise ParameterError(str(exc), reason=exc.reason) from None
+    return copy.deepcopy(data)  # the caller may change it; the cached one stays as parsed
+
+
 def load(path: str | Path | None = None) -> VehicleParams:
     """Load and validate a vehicle YAML file (default: the paper's PETREL)."""
     path = Path(path) if path is not None else DEFAULT_VEHICLE
-    try:  # the rules of every input file: petrel_mj.yaml_input
-        doc = load_file(path, "vehicle file")
-    except InputError as exc:
-        raise ParameterError(str(exc), reason=exc.reason) from None
-    return from_dict(doc.data, source=str(path))
+    return from_dict(_parsed(path), source=str(path))
 
 
 def control_vector(controls: Mapping[str, float], params: VehicleParams) -> dict[str, float]:

@@ -367,3 +367,35 @@ def test_file_that_is_not_text(tmp_path):
     with pytest.raises(ParameterError) as info:
         load(path)
     assert str(path) in str(info.value)
+
+
+# --------------------------------------------------------------------------- the parse cache
+def test_load_parses_a_file_once_and_sees_every_change(tmp_path, raw, monkeypatch):
+    """load() parses an unchanged text once (petrel_mj.params._PARSED); a rewritten file
+    (even of the same size, at once) is parsed again, and a caller changing what it got
+    does not change the next load."""
+    from petrel_mj import params as P
+    parses = []
+    real = P.parse
+    monkeypatch.setattr(P, "parse", lambda *a: parses.append(a) or real(*a))
+    path = _write(tmp_path, raw)
+    first = load(path)
+    first.raw["hull"]["radius"] = -1.0  # the caller's copy only
+    first.coefficients["Ya"] = 0.0
+    second = load(path)
+    assert len(parses) == 1
+    assert second.coefficients["Ya"] != 0.0
+    assert second.raw["hull"] == raw["hull"]
+    text = path.read_text()
+    same_size = text.replace("Ya:\n    value: 10.0\n", "Ya:\n    value: 10.5\n")
+    assert same_size != text and len(same_size) == len(text)
+    path.write_text(same_size)
+    third = load(path)
+    assert len(parses) == 2 and third.coefficients["Ya"] == 10.5
+    raw["coefficients"]["Ya"]["value"] = "not a number"
+    path.write_text(yaml.safe_dump(raw, sort_keys=False))
+    with pytest.raises(ParameterError, match="Ya"):
+        load(path)
+    path.unlink()
+    with pytest.raises(ParameterError, match="vehicle.yaml"):
+        load(path)
