@@ -209,10 +209,14 @@ def ocean_wrench(u, v, w, p, q, r, up_x, up_y, up_z, eta, am_x, am_y, am_z, delt
       does the relative-velocity form of the added-mass term.
     """
     flags = int(env[E_FLAGS])
-    if flags == 0:
-        X, Y, Z, K, M, N = hydro_wrench(u, v, w, p, q, r, up_x, up_y, up_z, delta_b, n,
-                                        delta_h, delta_v, delta_r, buoyancy, c, viscous,
-                                        propeller, hydrostatic)
+    plain = flags == 0
+    # one inlined copy of the paper's wrench: with the flags 0 it is the whole answer; else
+    # its dynamic terms alone, scaled below, and the hydrostatics are the environment's
+    X, Y, Z, K, M, N = hydro_wrench(u, v, w, p, q, r, up_x, up_y, up_z,
+                                    delta_b if plain else 0.0, n, delta_h, delta_v, delta_r,
+                                    buoyancy if plain else 0.0, c, viscous, propeller,
+                                    hydrostatic and plain)
+    if plain:
         return X, Y, Z, K, M, N, 1.0
     nt, nz, ny, nx, nw = sizes
     rho_ratio = 1.0
@@ -238,8 +242,6 @@ def ocean_wrench(u, v, w, p, q, r, up_x, up_y, up_z, eta, am_x, am_y, am_z, delt
         share = total / STATIONS
     scale = rho_ratio * share
     # the water's dynamic terms, scaled
-    X, Y, Z, K, M, N = hydro_wrench(u, v, w, p, q, r, up_x, up_y, up_z, 0.0, n, delta_h,
-                                    delta_v, delta_r, 0.0, c, viscous, propeller, False)
     X *= scale
     Y *= scale
     Z *= scale

@@ -71,15 +71,16 @@ def viscous_wrench(u, v, w, p, q, r, delta_h, delta_v, c):
 
     The rate terms do not depend on which end leads and are unchanged.
     """
-    u = u + 0.0  # -0.0 becomes +0.0: with v = 0, atan2(-v, -0.0) would be +-pi
-    V, alpha, beta = flow_angles(u, v, w)
+    # the flow angles of (|u|, v, w): alpha = atan2(-v, |u|), which is the paper's
+    # atan2(-v, u) for u >= 0 (abs turns -0.0 into +0.0: atan2(-v, -0.0) would be +-pi at
+    # v = 0); V and beta do not depend on the sign of u
+    V, alpha, beta = flow_angles(abs(u), v, w)
     half_rho_s = 0.5 * c[RHO] * c[S]
     qd = half_rho_s * V * V  # dynamic pressure times area
     qr = half_rho_s * V * c[L]  # q_d * L / V: multiplies a rate in rad/s
     length = c[L]
     X = qd * c[X0]
     if u < 0.0 and V > 0.0:  # reversed flow (V is 0 only if u * u underflows)
-        alpha = math.atan2(-v, -u)
         reverse = 1.0 - 2.0 * (u * u) / (V * V)
         X = X * reverse  # = 1/2 rho S X'0 (v^2 + w^2 - u^2)
         delta_h = delta_h * reverse

@@ -8,7 +8,8 @@ Measures:
 
 * ``step_ratio_implicitfast``, ``step_ratio_rk4``: steps per second of the coupled PETREL
   model (hydrodynamics hook installed) over bare ``mj_step`` of the same compiled model
-  with no passive callback, dt 0.02 s; bare and coupled timings interleaved, medians;
+  with no passive callback, dt 0.02 s: the median ratio of 200 pairs of 1000-step runs,
+  bare and coupled back to back (:func:`step_ratio`);
 * ``helix2000_wall_s``, ``helix2000_reference_wall_s``: wall time of the 2000 s roll-mass
   helix (Fig. 5) with the default MuJoCo settings, 1 s samples, and with the scipy
   reference solver at its default tolerances; ``helix2000_position_error``: the largest
@@ -25,8 +26,8 @@ Measures:
 * ``environment_step_ratio``: steps per second of the coupled model in an ocean (a current
   sheared in depth and changing in time, 20 depths by 10 times; stratified water, 401
   depths; the free surface on) over the same model in the paper's still water, dt 0.02 s,
-  implicitfast, 50 m down; interleaved, medians. The issue's bound is 0.85 (the
-  environment costs at most 15 % of the step rate).
+  implicitfast, 50 m down; the median ratio of 200 pairs of 1000-step runs. The issue's
+  bound is 0.85 (the environment costs at most 15 % of the step rate).
 """
 from __future__ import annotations
 
@@ -53,28 +54,49 @@ from petrel_mj.params import load  # noqa: E402
 HELIX = EXPERIMENTS["helix-roll"]
 
 
-def _steps_per_second(sim: Simulation, nsteps: int) -> float:
-    sim.reset(HELIX.controls)
+def _seconds(sim: Simulation, nsteps: int, position=(0.0, 0.0, 0.0)) -> float:
+    sim.reset(HELIX.controls, position=position)
     t0 = time.perf_counter()
     for _ in range(nsteps):  # one Python call per step, as a user's loop makes them
         mujoco.mj_step(sim.model, sim.data)
-    return nsteps / (time.perf_counter() - t0)
+    return time.perf_counter() - t0
 
 
-def step_ratio(integrator: str, nsteps: int = 20000, repeats: int = 9) -> dict:
-    """Bare and coupled steps per second of one model, interleaved, and their ratio."""
+def paired(first, second, pairs: int) -> tuple[list, list, float]:
+    """Time two runs (callables returning seconds) back to back ``pairs`` times, the order
+    alternating: (first's times, second's, the median of the pairs' ratios first / second).
+    The runs of a pair lie milliseconds apart, so a slow spell of a shared machine slows
+    both alike; the median of their ratios is steadier than a ratio of medians."""
+    a, b = [], []
+    for k in range(pairs):
+        if k % 2 == 0:
+            a.append(first())
+            b.append(second())
+        else:
+            b.append(second())
+            a.append(first())
+    return a, b, statistics.median(x / y for x, y in zip(a, b))
+
+
+def step_ratio(integrator: str, nsteps: int = 1000, pairs: int = 200) -> dict:
+    """Bare and coupled steps per second of one model (medians of ``pairs`` runs of
+    ``nsteps`` steps from the helix's start) and their ratio (:func:`paired`)."""
     sim = Simulation(load(), timestep=0.02, integrator=integrator)
-    bare, coupled = [], []
+
+    def bare():
+        hook.uninstall()
+        return _seconds(sim, nsteps)
+
+    def coupled():
+        hook.install()
+        return _seconds(sim, nsteps)
+
     try:
-        for _ in range(repeats):
-            hook.uninstall()
-            bare.append(_steps_per_second(sim, nsteps))
-            hook.install()
-            coupled.append(_steps_per_second(sim, nsteps))
+        b, c, ratio = paired(bare, coupled, pairs)
     finally:
         hook.install()
-    b, c = statistics.median(bare), statistics.median(coupled)
-    return {"bare": b, "coupled": c, "ratio": c / b}
+    return {"bare": nsteps / statistics.median(b), "coupled": nsteps / statistics.median(c),
+            "ratio": ratio}
 
 
 def ocean() -> Environment:
@@ -89,20 +111,16 @@ def ocean() -> Environment:
                        surface=True)
 
 
-def environment_ratio(nsteps: int = 20000, repeats: int = 9) -> dict:
-    """Coupled steps per second in the benchmark's ocean and in still water, interleaved."""
-    sims = {"still": Simulation(load(), timestep=0.02),
-            "ocean": Simulation(load(), timestep=0.02, environment=ocean())}
-    rates = {name: [] for name in sims}
-    for _ in range(repeats):
-        for name, sim in sims.items():
-            sim.reset(HELIX.controls, position=(0.0, -50.0, 0.0))
-            t0 = time.perf_counter()
-            for _k in range(nsteps):
-                mujoco.mj_step(sim.model, sim.data)
-            rates[name].append(nsteps / (time.perf_counter() - t0))
-    still, sea = statistics.median(rates["still"]), statistics.median(rates["ocean"])
-    return {"still": still, "ocean": sea, "ratio": sea / still}
+def environment_ratio(nsteps: int = 1000, pairs: int = 200) -> dict:
+    """Coupled steps per second in the benchmark's ocean and in still water, 50 m down
+    (medians of ``pairs`` runs of ``nsteps`` steps), and their ratio (:func:`paired`)."""
+    still = Simulation(load(), timestep=0.02)
+    sea = Simulation(load(), timestep=0.02, environment=ocean())
+    down = (0.0, -50.0, 0.0)
+    a, b, ratio = paired(lambda: _seconds(sea, nsteps, down), lambda: _seconds(still, nsteps, down),
+                         pairs)
+    return {"still": nsteps / statistics.median(b), "ocean": nsteps / statistics.median(a),
+            "ratio": ratio}
 
 
 def position_error(rows: np.ndarray, reference: np.ndarray) -> float:
@@ -133,7 +151,6 @@ def main():
                         help="fewer repeats (a smoke run, not for reporting)")
     args = parser.parse_args()
     say = (lambda *a, **k: None) if args.json else print
-    repeats = 3 if args.quick else 9
 
     from bench_rollout import rollout_steps_per_s, study_sim_designs_per_min
     from bench_video import render_fps_interleaved, video_fps_end_to_end
@@ -146,11 +163,11 @@ def main():
     out = {}
     say(f"{'integrator':<14}{'bare steps/s':>14}{'coupled steps/s':>17}{'ratio':>8}")
     for integrator in ("implicitfast", "rk4"):
-        r = step_ratio(integrator, repeats=repeats)
+        r = step_ratio(integrator, pairs=60 if args.quick else 200)
         out[f"step_ratio_{integrator}"] = r["ratio"]
         say(f"{integrator:<14}{r['bare']:>14,.0f}{r['coupled']:>17,.0f}{r['ratio']:>8.3f}")
 
-    e = environment_ratio(repeats=repeats)
+    e = environment_ratio(pairs=60 if args.quick else 200)
     out["environment_step_ratio"] = e["ratio"]
     say(f"{'in an ocean':<14}{e['still']:>14,.0f}{e['ocean']:>17,.0f}{e['ratio']:>8.3f}"
         "   (still water / current, stratification and surface; coupled both)")

@@ -233,17 +233,49 @@ def pack_block(*, flags, hull_qpos, hull_dof, fin_qpos, roll_qpos, ctrl_db, ctrl
     return block
 
 
+@intrinsic
+def _layout_dot(typingctx, pointer):
+    """sum_k block[k] w_k over the layout fields, w = _CHECK_WEIGHTS, for a float64 pointer:
+    vector loads and products of 8, 4, 2 and 1 values, then a tree of sums. Every product
+    and partial sum is a whole number below 2**53, so the value is exact, whatever the order
+    (the same as a plain loop's); this is a tenth of the instructions of one."""
+    sig = types.float64(pointer)
+    weights = [float(w) for w in _CHECK_WEIGHTS]
+
+    def codegen(context, builder, signature, args):
+        dbl, i32, i64 = ir.DoubleType(), ir.IntType(32), ir.IntType(64)
+
+        def product(start, n):
+            vec = ir.VectorType(dbl, n)
+            at = builder.gep(args[0], [ir.Constant(i64, start)])
+            values = builder.load(builder.bitcast(at, vec.as_pointer()), align=8)
+            return builder.fmul(values, ir.Constant(vec, weights[start:start + n]))
+
+        def halves(v, n):  # the sum of the two halves of a vector of n values
+            lo = builder.shuffle_vector(v, v, ir.Constant(ir.VectorType(i32, n // 2),
+                                                          list(range(n // 2))))
+            hi = builder.shuffle_vector(v, v, ir.Constant(ir.VectorType(i32, n // 2),
+                                                          list(range(n // 2, n))))
+            return builder.fadd(lo, hi)
+
+        k, acc, width = 0, None, 8
+        while width >= 1:  # acc: a vector of `width` partial sums
+            while k + width <= H_LAYOUT_END:
+                term = product(k, width)
+                acc = term if acc is None else builder.fadd(acc, term)
+                k += width
+            if width > 1 and acc is not None:
+                acc = halves(acc, width)
+            width //= 2
+        return builder.extract_element(acc, ir.Constant(i32, 0))
+
+    return sig, codegen
+
+
 @njit(cache=True)
 def _weighted_sum(block):
-    h0 = h1 = h2 = h3 = 0.0  # four chains: exact in any order (see _CHECK_WEIGHTS)
-    for k in range(0, H_LAYOUT_END - 3, 4):
-        h0 += block[k] * _CHECK_WEIGHTS[k]
-        h1 += block[k + 1] * _CHECK_WEIGHTS[k + 1]
-        h2 += block[k + 2] * _CHECK_WEIGHTS[k + 2]
-        h3 += block[k + 3] * _CHECK_WEIGHTS[k + 3]
-    for k in range(H_LAYOUT_END - H_LAYOUT_END % 4, H_LAYOUT_END):
-        h0 += block[k] * _CHECK_WEIGHTS[k]
-    return (h0 + h1) + (h2 + h3)
+    """:func:`_layout_dot` of a contiguous float64 array of at least H_LAYOUT_END values."""
+    return _layout_dot(_f64_pointer(block.ctypes.data))
 
 
 def block_check(block) -> float:
@@ -256,7 +288,7 @@ def block_check(block) -> float:
     So a block with a right check value holds indices that fit its recorded sizes, and the
     native hook, having compared those sizes with the stepped model's, need not test each
     index again at every call."""
-    block = np.asarray(block, dtype=np.float64)
+    block = np.ascontiguousarray(block, dtype=np.float64)
     if block.size < H_MIN:
         return -1.0
     layout = block[:H_LAYOUT_END]
@@ -680,19 +712,13 @@ def apply_block(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, d
         ty -= A[24] * c0 + A[25] * c1 + A[26] * c2
         tz -= A[30] * c0 + A[31] * c1 + A[32] * c2
         if (flags & MUNK) != 0:
-            nu = (bx, by, bz, wx, wy, wz)
-            a = _scratch9()
-            for i in range(6):
-                acc = 0.0
-                for j in range(6):
-                    acc += A[6 * i + j] * nu[j]
-                a[i] = acc
-            fx -= wy * a[2] - wz * a[1]
-            fy -= wz * a[0] - wx * a[2]
-            fz -= wx * a[1] - wy * a[0]
-            tx -= (by * a[2] - bz * a[1]) + (wy * a[5] - wz * a[4])
-            ty -= (bz * a[0] - bx * a[2]) + (wz * a[3] - wx * a[5])
-            tz -= (bx * a[1] - by * a[0]) + (wx * a[4] - wy * a[3])
+            m0, m1, m2, m3, m4, m5 = _munk(A, bx, by, bz, wx, wy, wz)
+            fx -= m0
+            fy -= m1
+            fz -= m2
+            tx -= m3
+            ty -= m4
+            tz -= m5
         refactor = _augment_mass_matrix(block, A, extra, r00, r01, r02, r10, r11, r12, r20,
                                         r21, r22, M, qld, qld_diag_inv, userdata)
     qfrc[da] += r00 * fx + r01 * fy + r02 * fz
@@ -702,6 +728,40 @@ def apply_block(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, d
     qfrc[da + 4] += ty
     qfrc[da + 5] += tz
     return refactor
+
+
+# the branches the paper's model does not take are functions of their own (not inlined), so
+# that the code each call runs lies close together in the instruction cache
+@njit(cache=False, fastmath={"contract"})
+def _munk(A, bx, by, bz, wx, wy, wz):
+    """The added-mass Coriolis (Munk) wrench C_A(nu) nu in MuJoCo body axes, A = M_A there
+    (row-major 6x6), nu = (b, w): what the force and the torque lose."""
+    nu = (bx, by, bz, wx, wy, wz)
+    a = _scratch9()
+    for i in range(6):
+        acc = 0.0
+        for j in range(6):
+            acc += A[6 * i + j] * nu[j]
+        a[i] = acc
+    return (wy * a[2] - wz * a[1], wz * a[0] - wx * a[2], wx * a[1] - wy * a[0],
+            (by * a[2] - bz * a[1]) + (wy * a[5] - wz * a[4]),
+            (bz * a[0] - bx * a[2]) + (wz * a[3] - wx * a[5]),
+            (bx * a[1] - by * a[0]) + (wx * a[4] - wy * a[3]))
+
+
+@njit(cache=False, fastmath={"contract"})
+def _rotated_full(S, A, extra, R, T):
+    """R (A11 + diag(extra[:3])) R^T, lower triangle, into S's top-left 3x3 (A11 not diagonal)."""
+    for i in range(3):
+        for j in range(3):
+            t = 0.0
+            for k in range(3):
+                t += R[3 * i + k] * A[6 * k + j]
+            T[3 * i + j] = t + R[3 * i + j] * extra[j]  # R (A11 + diag(extra[:3]))
+    for i in range(3):
+        for j in range(i + 1):  # (R A11 R^T)[i, j], lower triangle
+            S[6 * i + j] = (T[3 * i] * R[3 * j] + T[3 * i + 1] * R[3 * j + 1]
+                            + T[3 * i + 2] * R[3 * j + 2])
 
 
 @njit(cache=False, inline="always")
@@ -784,16 +844,7 @@ def _augment_mass_matrix(block, A, extra, r00, r01, r02, r10, r11, r12, r20, r21
                 S[6 * i + j] = (a0 * R[3 * i] * R[3 * j] + a1 * R[3 * i + 1] * R[3 * j + 1]
                                 + a2 * R[3 * i + 2] * R[3 * j + 2])
     else:
-        for i in range(3):
-            for j in range(3):
-                t = 0.0
-                for k in range(3):
-                    t += R[3 * i + k] * A[6 * k + j]
-                T[3 * i + j] = t + R[3 * i + j] * extra[j]  # R (A11 + diag(extra[:3]))
-        for i in range(3):
-            for j in range(i + 1):  # (R A11 R^T)[i, j], lower triangle
-                S[6 * i + j] = (T[3 * i] * R[3 * j] + T[3 * i + 1] * R[3 * j + 1]
-                                + T[3 * i + 2] * R[3 * j + 2])
+        _rotated_full(S, A, extra, R, T)
     k = 0
     for i in range(6):
         for j in range(i + 1):
@@ -907,6 +958,7 @@ def block_code(block, size, nq, nv, nu, nM, nC, nuserdata, na=0) -> int:
     """What the hook will do with ``block`` (the numeric data of a model whose first
     numeric holds ``size`` values): 0 apply it, else why not (:data:`NOT_A_BLOCK`,
     :data:`BAD_CHECK` or ``UNFIT_*`` bits). The native hook's own tests, callable per step."""
+    block = np.ascontiguousarray(block, dtype=np.float64)  # _weighted_sum reads it raw
     return int(_block_code(block, size, nq, nv, nu, nM, nC, nuserdata, na))
 
 
@@ -945,7 +997,7 @@ def _compile_callback():
         block = _f64_pointer(data_address)  # nothing beyond the first numeric is read
         if block[H_MAGIC] != MAGIC or block[H_SIZE] != size:
             return
-        if _weighted_sum(block) != block[H_CHECK]:
+        if _layout_dot(block) != block[H_CHECK]:
             return  # not a block pack_block wrote (foreign, edited, spoofed): never touched
         nq, nv, nu = _read_i64(mi + o_nq), _read_i64(mi + o_nv), _read_i64(mi + o_nu)
         nm, nc, nuser = _read_i64(mi + o_nm), _read_i64(mi + o_nc), _read_i64(mi + o_nuser)
