@@ -32,6 +32,55 @@ from petrel_mj.hydro.layout import (D, KB, KDV, KN, KP, KQ, L, LB, MB, MDV, MP, 
 _JIT = dict(cache=True, nogil=True)
 
 
+# ---------------------------------------------------------------- inverse tangent and sine
+# The flow angles are the only transcendental functions of a hook call. libm's atan2 and asin
+# are calls into code far from the hook's (measured in situ on 2026-12-20, RK4: a fifth of the
+# hook's time for a tenth of its instructions), so the common cases are computed inline here
+# with Cephes' atan (S. L. Moshier, Cephes Math Library, atan.c: a rational minimax
+# approximation on three ranges, peak relative error 1.8e-16 in IEEE double), within 2 ulps
+# of libm's (tests/test_physics.py); every other case (x <= 0, infinities, NaN) calls libm.
+_T3P8 = 2.41421356237309504880  # tan(3 pi / 8)
+_MOREBITS = 6.123233995736765886130e-17  # pi / 2 - float(pi / 2)
+_ATAN_P = (-8.750608600031904122785e-1, -1.615753718733365076637e1, -7.500855792314704667340e1,
+           -1.228866684490136173410e2, -6.485021904942025371773e1)
+_ATAN_Q = (2.485846490142306297962e1, 1.650270098316988542046e2, 4.328810604912902668951e2,
+           4.853903996359136964868e2, 1.945506571482613964425e2)  # leading 1 omitted
+
+
+@njit(inline="always", **_JIT)
+def _atan(x):
+    """atan(x) for a number x that is not NaN (Cephes atan)."""
+    a = abs(x)
+    if a > _T3P8:
+        base, t, more = 0.5 * math.pi, -1.0 / a, _MOREBITS
+    elif a > 0.66:
+        base, t, more = 0.25 * math.pi, (a - 1.0) / (a + 1.0), 0.5 * _MOREBITS
+    else:
+        base, t, more = 0.0, a, 0.0
+    z = t * t
+    p = (((_ATAN_P[0] * z + _ATAN_P[1]) * z + _ATAN_P[2]) * z + _ATAN_P[3]) * z + _ATAN_P[4]
+    q = ((((z + _ATAN_Q[0]) * z + _ATAN_Q[1]) * z + _ATAN_Q[2]) * z + _ATAN_Q[3]) * z + _ATAN_Q[4]
+    y = base + ((t * (z * p / q) + t) + more)
+    return math.copysign(y, x)  # -0.0 stays -0.0
+
+
+@njit(inline="always", **_JIT)
+def atan2(y, x):
+    """math.atan2(y, x): inline for finite y and finite x > 0, libm's otherwise."""
+    if x > 0.0 and x < math.inf and abs(y) < math.inf:
+        return _atan(y / x)
+    return math.atan2(y, x)
+
+
+@njit(inline="always", **_JIT)
+def asin(s):
+    """math.asin(s) for -1 <= s <= 1: atan(s / sqrt(1 - s^2)) inline, libm's at +-1."""
+    c = math.sqrt((1.0 - s) * (1.0 + s))
+    if c > 0.0:
+        return _atan(s / c)
+    return math.asin(s)
+
+
 @njit(inline="always", **_JIT)
 def flow_angles(u, v, w):
     """Return (V, alpha, beta): speed in m/s, angle of attack and sideslip in rad.
@@ -41,13 +90,13 @@ def flow_angles(u, v, w):
     V = math.sqrt(u * u + v * v + w * w)
     if V <= 0.0:
         return 0.0, 0.0, 0.0
-    alpha = math.atan2(-v, u)
+    alpha = atan2(-v, u)
     s = -w / V
     if s > 1.0:
         s = 1.0
     elif s < -1.0:
         s = -1.0
-    return V, alpha, math.asin(s)
+    return V, alpha, asin(s)
 
 
 @njit(inline="always", **_JIT)

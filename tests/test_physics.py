@@ -497,3 +497,51 @@ def test_actuators_follow_table_one():
     for i, name in enumerate(names):
         assert bool(model.actuator_ctrllimited[i])
         np.testing.assert_allclose(model.actuator_ctrlrange[i], expected[name], rtol=0, atol=1e-12)
+
+
+# --------------------------------------------------------------------------- the flow angles' math
+def _ulps(got, ref):
+    got, ref = np.asarray(got), np.asarray(ref)
+    same = (got == ref) | (np.isnan(got) & np.isnan(ref))
+    return np.where(same, 0.0, np.abs(got - ref) / np.spacing(np.abs(ref)))
+
+
+def test_inline_atan2_and_asin_match_libm_within_two_ulps():
+    """hydro.forces.atan2 / asin (Cephes' atan inline, libm's elsewhere) against math.atan2 /
+    math.asin: within 2 ulps over twelve decades and O(1) arguments, and exactly libm's
+    answer (signed zeros, +-pi, +-pi/2, NaN) at every special argument."""
+    from numba import njit
+
+    from petrel_mj.hydro.forces import asin, atan2
+
+    @njit
+    def both(y, x, s):
+        a, b = np.empty(y.size), np.empty(s.size)
+        for i in range(y.size):
+            a[i] = atan2(y[i], x[i])
+        for i in range(s.size):
+            b[i] = asin(s[i])
+        return a, b
+
+    rng = np.random.default_rng(7)
+    n = 100_000
+    y = np.concatenate([rng.choice([-1.0, 1.0], n) * 10.0 ** rng.uniform(-12, 12, n),
+                        rng.uniform(-3, 3, n)])
+    x = np.concatenate([10.0 ** rng.uniform(-12, 12, n), rng.uniform(-3, 3, n)])
+    s = np.concatenate([rng.uniform(-1, 1, n), 1 - 10.0 ** rng.uniform(-16, 0, n),
+                        -(10.0 ** rng.uniform(-300, 0, n))])
+    got_a, got_s = both(y, x, s)
+    assert _ulps(got_a, [math.atan2(a, b) for a, b in zip(y, x)]).max() <= 2
+    assert _ulps(got_s, [math.asin(a) for a in s]).max() <= 2
+    inf, nan = math.inf, math.nan
+    special = [(0.0, 0.0), (-0.0, 0.0), (0.0, -0.0), (-0.0, -0.0), (1.0, 0.0), (-1.0, -0.0),
+               (0.0, -1.0), (-0.0, -1.0), (1.0, -1e-300), (inf, 1.0), (-inf, inf), (1.0, inf),
+               (1.0, -inf), (nan, 1.0), (1.0, nan), (5e-324, 1.0), (1.0, 5e-324), (1e308, 1e-308)]
+    ys, xs = (np.array(v) for v in zip(*special))
+    ss = np.array([1.0, -1.0, 0.0, -0.0, 5e-324, nan, 0.5, -0.5])
+    got_a, got_s = both(ys, xs, ss)
+    want_a = np.array([math.atan2(a, b) for a, b in special])
+    want_s = np.array([math.asin(a) for a in ss])
+    for got, want in ((got_a, want_a), (got_s, want_s)):
+        assert _ulps(got, want).max() <= 1
+        assert np.array_equal(np.signbit(got), np.signbit(want))
