@@ -16,7 +16,9 @@ Measures:
   distance between the two hull positions over the run, as a share of the path length
   (the reference at rtol 1e-9, tighter than 1e-8);
 * ``rollout_steps_per_s_1thread``, ``rollout_steps_per_s_2threads``: the batched
-  ``petrel_mj.rollout`` (scripts/bench_rollout.py);
+  ``petrel_mj.rollout`` (scripts/bench_rollout.py), and ``rollout_bare_steps_per_s_1thread``,
+  ``rollout_bare_steps_per_s_2threads``: plain ``mujoco.rollout`` of the same batch, the
+  same rounds (the machine's own scaling at that moment);
 * ``render_fps_decorated_640x480``, ``render_fps_default_640x480``: offscreen rendering
   of the chase camera with the project's underwater scene and with MuJoCo's default
   scene, and ``video_fps_end_to_end``: frames per second of ``petrel-mj video
@@ -117,9 +119,10 @@ def environment_ratio(nsteps: int = 1000, pairs: int = 200) -> dict:
     still = Simulation(load(), timestep=0.02)
     sea = Simulation(load(), timestep=0.02, environment=ocean())
     down = (0.0, -50.0, 0.0)
-    a, b, ratio = paired(lambda: _seconds(sea, nsteps, down), lambda: _seconds(still, nsteps, down),
-                         pairs)
-    return {"still": nsteps / statistics.median(b), "ocean": nsteps / statistics.median(a),
+    # the ratio of still water's time to the ocean's: the ocean's step rate over still water's
+    a, b, ratio = paired(lambda: _seconds(still, nsteps, down),
+                         lambda: _seconds(sea, nsteps, down), pairs)
+    return {"still": nsteps / statistics.median(a), "ocean": nsteps / statistics.median(b),
             "ratio": ratio}
 
 
@@ -152,7 +155,8 @@ def main():
     args = parser.parse_args()
     say = (lambda *a, **k: None) if args.json else print
 
-    from bench_rollout import rollout_steps_per_s, study_sim_designs_per_min
+    from bench_rollout import (bare_rollout_steps_per_s, rollout_steps_per_s,
+                               study_sim_designs_per_min)
     from bench_video import render_fps_interleaved, video_fps_end_to_end
 
     machine = {"mujoco": mujoco.__version__, "numpy": np.__version__,
@@ -180,11 +184,16 @@ def main():
         f"({h['reference_wall'] / h['wall']:.1f}x), position error {100 * h['error']:.4f} % "
         "of the path")
 
-    rounds = [(rollout_steps_per_s(1), rollout_steps_per_s(2)) for _ in range(3 if args.quick else 5)]
-    one = statistics.median(r[0] for r in rounds)  # interleaved rounds, medians
-    two = statistics.median(r[1] for r in rounds)
-    out.update(rollout_steps_per_s_1thread=one, rollout_steps_per_s_2threads=two)
-    say(f"\nbatched rollout: {one:,.0f} steps/s on 1 thread, {two:,.0f} on 2 ({two / one:.2f}x)")
+    # interleaved rounds, medians; plain mujoco.rollout of the same batch beside them: what
+    # the machine gives one and two threads of MuJoCo at this moment
+    rounds = [(rollout_steps_per_s(1), rollout_steps_per_s(2), bare_rollout_steps_per_s(1),
+               bare_rollout_steps_per_s(2)) for _ in range(3 if args.quick else 7)]
+    one, two, bare_one, bare_two = (statistics.median(r[k] for r in rounds) for k in range(4))
+    out.update(rollout_steps_per_s_1thread=one, rollout_steps_per_s_2threads=two,
+               rollout_bare_steps_per_s_1thread=bare_one,
+               rollout_bare_steps_per_s_2threads=bare_two)
+    say(f"\nbatched rollout: {one:,.0f} steps/s on 1 thread, {two:,.0f} on 2 ({two / one:.2f}x); "
+        f"plain mujoco.rollout {bare_one:,.0f} and {bare_two:,.0f} ({bare_two / bare_one:.2f}x)")
 
     rendered = render_fps_interleaved(repeats=3)  # the two scenes frame by frame alternately
     decorated, default = rendered["decorated"], rendered["plain"]
