@@ -210,7 +210,9 @@ def test_uninstalled_hook_raises_hook_error():
 
 def test_hook_uninstalled_mid_run_stops_it():
     """The threads report their chunks as they go; the first chunk after the hook left
-    raises, in the caller, long before the run's 500 chunks of one step are done."""
+    raises, in the caller, long before the run's thousands of chunks of a step or two are
+    done (a run long enough that the threads cannot finish it before the caller's thread,
+    which runs ``progress``, next holds the GIL: Python switches threads every 5 ms)."""
     chunks = []
 
     def progress(seconds):
@@ -220,10 +222,10 @@ def test_hook_uninstalled_mid_run_stops_it():
 
     try:
         with BatchRollout(2, chunk_bytes=TINY) as pool, pytest.raises(HookError):
-            pool.run(controls=[HELIX, DIVE], duration=10.0, progress=progress)
+            pool.run(controls=[HELIX, DIVE], duration=1000.0, progress=progress)
     finally:
         hook.install()
-    assert len(chunks) >= 2 and sum(chunks) < 5.0  # of the 10 s a whole run reports
+    assert len(chunks) >= 2 and sum(chunks) < 500.0  # of the 1000 s a whole run reports
 
 
 def test_a_refused_block_is_named():
