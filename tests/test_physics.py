@@ -543,5 +543,5 @@ def test_inline_atan2_and_asin_match_libm_within_two_ulps():
     want_a = np.array([math.atan2(a, b) for a, b in special])
     want_s = np.array([math.asin(a) for a in ss])
     for got, want in ((got_a, want_a), (got_s, want_s)):
-        assert _ulps(got, want).max() <= 1
+        assert _ulps(got, want).max() == 0
         assert np.array_equal(np.signbit(got), np.signbit(want))

@@ -238,7 +238,7 @@ def _layout_dot(typingctx, pointer):
     """sum_k block[k] w_k over the layout fields, w = _CHECK_WEIGHTS, for a float64 pointer:
     vector loads and products of 8, 4, 2 and 1 values, then a tree of sums. Every product
     and partial sum is a whole number below 2**53, so the value is exact, whatever the order
-    (the same as a plain loop's); this is a tenth of the instructions of one."""
+    (the same as a plain loop's), in about a quarter of a plain loop's instructions."""
     sig = types.float64(pointer)
     weights = [float(w) for w in _CHECK_WEIGHTS]
 
@@ -730,8 +730,8 @@ def apply_block(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, d
     return refactor
 
 
-# the branches the paper's model does not take are functions of their own (not inlined), so
-# that the code each call runs lies close together in the instruction cache
+# the branches the paper's model does not take are functions of their own (not inlined):
+# the body that every call compiles into is the smaller for it
 @njit(cache=False, fastmath={"contract"})
 def _munk(A, bx, by, bz, wx, wy, wz):
     """The added-mass Coriolis (Munk) wrench C_A(nu) nu in MuJoCo body axes, A = M_A there
