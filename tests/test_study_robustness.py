@@ -336,9 +336,23 @@ def _others(directory, keep=()):
 
 
 def _start_long_simulate(out: Path):
+    """Start a long ``simulate`` and wait for the temporary file of its output. The command
+    first probes the directory by creating and at once removing a temporary of the same
+    naming; only a temporary still there 50 ms later is the output's."""
     proc = subprocess.Popen(CLI + ["simulate", "--duration", "5000", "--output", str(out)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
-    temps = _wait_for(lambda: _others(out.parent) if proc.poll() is None else ["exited"])
+
+    def lasting():
+        if proc.poll() is not None:
+            return ["exited"]
+        seen = _others(out.parent)
+        if seen:
+            time.sleep(0.05)
+            if _others(out.parent) != seen:
+                return []
+        return seen
+
+    temps = _wait_for(lasting)
     assert temps and temps != ["exited"], proc.stderr.read().decode()[-2000:]
     assert all(t.startswith(f".{out.name}.") for t in temps), temps
     return proc, temps
