@@ -219,15 +219,14 @@ def ocean_wrench(u, v, w, p, q, r, up_x, up_y, up_z, eta, am_x, am_y, am_z, delt
     if plain:
         return X, Y, Z, K, M, N, 1.0
     return _in_the_ocean(X, Y, Z, K, M, N, up_x, up_y, up_z, eta, am_x, am_y, am_z, delta_b,
-                         delta_r, buoyancy, c, env, sizes, hydrostatic)
+                         delta_r, buoyancy, c, env, flags, sizes, hydrostatic)
 
 
 @njit(**_JIT)  # not inlined: the hook's code for the paper's still water stays compact
 def _in_the_ocean(X, Y, Z, K, M, N, up_x, up_y, up_z, eta, am_x, am_y, am_z, delta_b, delta_r,
-                  buoyancy, c, env, sizes, hydrostatic):
-    """:func:`ocean_wrench` with some environment flag set, given the paper's dynamic terms
-    (X .. N: viscous and propeller, unscaled)."""
-    flags = int(env[E_FLAGS])
+                  buoyancy, c, env, flags, sizes, hydrostatic):
+    """:func:`ocean_wrench` with the environment ``flags`` (not 0), given the paper's dynamic
+    terms (X .. N: viscous and propeller, unscaled)."""
     nt, nz, ny, nx, nw = sizes
     rho_ratio = 1.0
     vfactor = 1.0
