@@ -8,8 +8,12 @@ Measures:
 
 * ``step_ratio_implicitfast``, ``step_ratio_rk4``: steps per second of the coupled PETREL
   model (hydrodynamics hook installed) over bare ``mj_step`` of the same compiled model
-  with no passive callback, dt 0.02 s: the median ratio of 200 pairs of 1000-step runs,
-  bare and coupled back to back (:func:`step_ratio`);
+  with no passive callback, dt 0.02 s, both from the same state (the helix in steady
+  motion, 100 s in): the median ratio of 200 pairs of 1000-step runs, bare and coupled
+  back to back (:func:`step_ratio`); ``step_ratio_implicitfast_from_rest``,
+  ``step_ratio_rk4_from_rest``: the same from the helix's start, where the bare model
+  falls without turning (the earlier definition; it charges the hook with MuJoCo's own
+  work on a turning hull);
 * ``helix2000_wall_s``, ``helix2000_reference_wall_s``: wall time of the 2000 s roll-mass
   helix (Fig. 5) with the default MuJoCo settings, 1 s samples, and with the scipy
   reference solver at its default tolerances; ``helix2000_position_error``: the largest
@@ -56,12 +60,31 @@ from petrel_mj.params import load  # noqa: E402
 HELIX = EXPERIMENTS["helix-roll"]
 
 
-def _seconds(sim: Simulation, nsteps: int, position=(0.0, 0.0, 0.0)) -> float:
+def _seconds(sim: Simulation, nsteps: int, position=(0.0, 0.0, 0.0), state=None) -> float:
+    """Wall time of ``nsteps`` steps from the helix's start (at rest), or from ``state`` (a
+    full physics state, :func:`moving_state`)."""
     sim.reset(HELIX.controls, position=position)
+    if state is not None:
+        mujoco.mj_setState(sim.model, sim.data, state, _STATE)
     t0 = time.perf_counter()
     for _ in range(nsteps):  # one Python call per step, as a user's loop makes them
         mujoco.mj_step(sim.model, sim.data)
     return time.perf_counter() - t0
+
+
+_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+
+def moving_state(sim: Simulation, seconds: float = 100.0) -> np.ndarray:
+    """The full physics state of the coupled helix after ``seconds``: the hull turning and
+    sinking at its steady rates."""
+    hook.install()
+    sim.reset(HELIX.controls)
+    for _ in range(round(seconds / sim.model.opt.timestep)):
+        mujoco.mj_step(sim.model, sim.data)
+    state = np.empty(mujoco.mj_stateSize(sim.model, _STATE))
+    mujoco.mj_getState(sim.model, sim.data, state, _STATE)
+    return state
 
 
 def paired(first, second, pairs: int) -> tuple[list, list, float]:
@@ -80,18 +103,28 @@ def paired(first, second, pairs: int) -> tuple[list, list, float]:
     return a, b, statistics.median(x / y for x, y in zip(a, b))
 
 
-def step_ratio(integrator: str, nsteps: int = 1000, pairs: int = 200) -> dict:
+def step_ratio(integrator: str, nsteps: int = 1000, pairs: int = 200,
+               from_rest: bool = False) -> dict:
     """Bare and coupled steps per second of one model (medians of ``pairs`` runs of
-    ``nsteps`` steps from the helix's start) and their ratio (:func:`paired`)."""
+    ``nsteps`` steps) and their ratio (:func:`paired`).
+
+    Both runs start from the same state: the helix in steady motion (:func:`moving_state`),
+    or with ``from_rest`` the helix's start. From rest the two runs part at once: the bare
+    model, with no water, falls without turning, and MuJoCo skips work that a turning hull
+    needs (callgrind: about 1,300 instructions a step, 1 %, mostly libm's sin and cos), which
+    the from-rest ratio counts as the hook's. Measured side by side (2026-12-20), the ratio
+    from the moving state was 0.007 (RK4) and 0.009 (implicitfast) above the one from rest.
+    """
     sim = Simulation(load(), timestep=0.02, integrator=integrator)
+    state = None if from_rest else moving_state(sim)
 
     def bare():
         hook.uninstall()
-        return _seconds(sim, nsteps)
+        return _seconds(sim, nsteps, state=state)
 
     def coupled():
         hook.install()
-        return _seconds(sim, nsteps)
+        return _seconds(sim, nsteps, state=state)
 
     try:
         b, c, ratio = paired(bare, coupled, pairs)
@@ -165,11 +198,14 @@ def main():
                "mujoco_gl": os.environ.get("MUJOCO_GL", "")}
     say("petrel-mj benchmark: " + ", ".join(f"{k} {v}" for k, v in machine.items()))
     out = {}
-    say(f"{'integrator':<14}{'bare steps/s':>14}{'coupled steps/s':>17}{'ratio':>8}")
+    say(f"{'integrator':<14}{'start':<10}{'bare steps/s':>14}{'coupled steps/s':>17}"
+        f"{'ratio':>8}")
     for integrator in ("implicitfast", "rk4"):
-        r = step_ratio(integrator, pairs=60 if args.quick else 200)
-        out[f"step_ratio_{integrator}"] = r["ratio"]
-        say(f"{integrator:<14}{r['bare']:>14,.0f}{r['coupled']:>17,.0f}{r['ratio']:>8.3f}")
+        for from_rest in (False, True):
+            r = step_ratio(integrator, pairs=60 if args.quick else 200, from_rest=from_rest)
+            out[f"step_ratio_{integrator}" + ("_from_rest" if from_rest else "")] = r["ratio"]
+            say(f"{integrator:<14}{'rest' if from_rest else 'moving':<10}{r['bare']:>14,.0f}"
+                f"{r['coupled']:>17,.0f}{r['ratio']:>8.3f}")
 
     e = environment_ratio(pairs=60 if args.quick else 200)
     out["environment_step_ratio"] = e["ratio"]

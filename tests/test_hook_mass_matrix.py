@@ -8,7 +8,9 @@ import pytest
 
 from petrel_mj import Simulation
 from petrel_mj.engine import hook
-from petrel_mj.engine.model import hydro_flags
+from petrel_mj.engine.model import _hook_block, build_spec, hydro_flags
+from petrel_mj.environment import STILL
+from petrel_mj.params import load
 
 HELIX = {"dB": 7.0, "dlp": 0.1, "delta_r": 0.3, "delta_v": 0.4}
 KIND = mujoco.mjtState.mjSTATE_INTEGRATION
@@ -38,7 +40,8 @@ def _reference(model, x):
         hook.install()
     block = model.numeric_data
     da = int(block[hook.H_DOF])
-    R = data.xmat[model.jnt_bodyid[0]].reshape(3, 3)  # hull body -> world
+    hull = int(model.jnt_bodyid[list(model.jnt_dofadr).index(da)])
+    R = data.xmat[hull].reshape(3, 3)  # hull body -> world
     A = block[hook.H_MA:hook.H_MA + 36].reshape(6, 6)
     T = np.zeros((6, 6))
     T[:3, :3], T[3:, 3:] = R.T, np.eye(3)  # free-joint velocity -> body velocity
@@ -48,7 +51,6 @@ def _reference(model, x):
         for j in range(i + 1):
             data.M[int(block[k])] += B[i, j]
             k += 1
-    assert da == 0
     mujoco.mj_factorM(model, data)
     return data
 
@@ -86,6 +88,60 @@ def test_a_full_added_mass_matrix_is_added_exactly():
     model.numeric_data[hook.H_MA:hook.H_MA + 36] = full.reshape(36)
     assert full[0, 1] != 0.0  # the general path
     _assert_whole_refactorisation(model, states, 1e-14)
+
+
+@pytest.mark.filterwarnings("ignore:Attach conflict",
+                            "ignore:Attaching a spec with an empty prefix")
+def test_a_root_hull_behind_another_tree_is_refactored_in_its_own_rows():
+    """The hull root of its tree but not the first: its dofs start at 6, its 21 entries of M
+    and qLD at 6 (after a free ball's 6, diagonal). The hook's factor still equals a whole
+    one."""
+    parent = mujoco.MjSpec()
+    parent.option.timestep = 0.02
+    parent.nuserdata = hook.USERDATA_SIZE
+    ball = parent.worldbody.add_body(name="ball", pos=[5, 0, 0])
+    ball.add_freejoint()
+    ball.add_geom(size=[0.1, 0, 0], mass=3.0)
+    parent.attach(build_spec(load(), scene=False), frame=parent.worldbody.add_frame(),
+                  prefix="")
+    model = parent.compile()
+    block = _hook_block(model, load(), hydro_flags(implicit_damping=False), STILL)
+    assert block.size == model.numeric_size[0] and block[hook.H_ROOT] == 1.0
+    assert block[hook.H_DOF] == 6 and list(block[hook.H_MIDX:hook.H_MIDX + 21]) == list(
+        range(6, 27))
+    model.numeric_data[:block.size] = block
+    assert hook.block_problems(model) == []
+    sim, states = _states(10, implicit_damping=False)
+    data = mujoco.MjData(model)
+    ball_state = np.array([0.1, -0.2, 0.3, 0.05, -0.04, 0.02])
+    moved = []
+    for x in states:  # the glide's states, the ball moving beside the hull
+        mujoco.mj_setState(sim.model, sim.data, x, KIND)
+        data.qpos[:7] = [5, 0, 0, 1, 0, 0, 0]
+        data.qpos[7:] = sim.data.qpos
+        data.qvel[:6] = ball_state
+        data.qvel[6:] = sim.data.qvel
+        data.ctrl[:] = sim.data.ctrl
+        y = np.empty(mujoco.mj_stateSize(model, KIND))
+        mujoco.mj_getState(model, data, y, KIND)
+        moved.append(y)
+    _assert_whole_refactorisation(model, moved, 1e-15)
+
+
+def test_a_root_hull_needs_consecutive_indices():
+    """pack_block refuses a root hull whose 21 indices are not in a row: the hook reads the
+    block from the first index on."""
+    model = Simulation().model
+    args = dict(flags=0, hull_qpos=0, hull_dof=0, fin_qpos=[9, 10, 11, 12], roll_qpos=7,
+                ctrl_db=0, ctrl_n=1, db_range=(-1, 1), n_range=(-1, 1), buoyancy=1.0,
+                nq=model.nq, nv=model.nv, nu=model.nu, nM=model.nM, nC=model.nC,
+                added_mass_mj=np.eye(6), hydro_vector=np.zeros(hook.HYDRO_SIZE))
+    hook.pack_block(m_index=list(range(21)), hull_is_root=True, **args)
+    shuffled = list(range(21))
+    shuffled[3], shuffled[4] = 4, 3
+    hook.pack_block(m_index=shuffled, hull_is_root=False, **args)
+    with pytest.raises(ValueError, match="not consecutive"):
+        hook.pack_block(m_index=shuffled, hull_is_root=True, **args)
 
 
 def _dense(model, M):

@@ -222,6 +222,11 @@ def pack_block(*, flags, hull_qpos, hull_dof, fin_qpos, roll_qpos, ctrl_db, ctrl
     block[H_NQ], block[H_NV], block[H_NU], block[H_NM], block[H_NC] = nq, nv, nu, nM, nC
     block[H_UDATA] = userdata_address
     block[H_ROOT] = 1.0 if hull_is_root else 0.0
+    m_index = [int(k) for k in m_index]
+    if hull_is_root and m_index != list(range(m_index[0], m_index[0] + MARK_SIZE)):
+        # the hook then reads the block's 21 entries from the first index on
+        raise ValueError("petrel_mj.engine.hook: the hull is the root of its tree, but its "
+                         f"21 mass-matrix indices are not consecutive: {m_index}")
     block[H_MIDX:H_MIDX + 21] = m_index
     block[H_MA:H_MA + 36] = np.asarray(added_mass_mj, float).reshape(36)
     block[H_HYDRO:start] = hydro_vector
@@ -343,6 +348,122 @@ def _offset(typingctx, pointer, k):
     return sig, codegen
 
 
+def _packed_index(i, j):
+    """Where entry (i, j), j <= i, of a 6x6 lower triangle lies in MuJoCo's row-by-row packing
+    (the order of the hull's 21 entries of M and qLD)."""
+    return i * (i + 1) // 2 + j
+
+
+_packed = njit(inline="always")(_packed_index)  # the same, in compiled code
+
+
+def _pieces(n):
+    """(start, size) of the power-of-two runs that make up n consecutive values."""
+    out, k = [], 0
+    for size in (8, 4, 2, 1):
+        while n - k >= size:
+            out.append((k, size))
+            k += size
+    return out
+
+
+@intrinsic
+def _augment_factor(typingctx, m_block, l_block, diag_inv, mark, added):
+    """The hull block of M and of its factor, augmented by ``added`` (21 values, packed
+    like the block): ``m_block`` += ``added`` (copied to ``mark``); then the Schur complement
+    the factor holds, S = L^T D L (``l_block``: unit lower L below the diagonal, D on it),
+    is rebuilt as S + added, and refactored in place as MuJoCo does, eliminating the last
+    dof first (``diag_inv``: 1 / D).
+
+    Rows are vectors of 8 lanes (lanes beyond the diagonal unused), so the rebuild is 21
+    and the elimination 15 vector fused multiply-adds, against 56 and 35 scalar ones in a
+    loop over entries. The products and their order are such a loop's, each a fused
+    multiply-add; against the loop this replaced (which left some unfused), 2000 steps of
+    the roll helix end within 3e-15 m (Euler, RK4) or bit for bit (implicitfast)."""
+    sig = types.void(m_block, l_block, diag_inv, mark, added)
+
+    def codegen(context, builder, signature, args):
+        m_block, l_block, diag_inv, mark, added = args
+        dbl, i32, i64 = ir.DoubleType(), ir.IntType(32), ir.IntType(64)
+        vec = ir.VectorType(dbl, 8)
+        fma = cgutils.get_or_insert_function(builder.module, ir.FunctionType(vec, [vec] * 3),
+                                             "llvm.fma.v8f64")
+
+        def at(pointer, k):
+            return builder.gep(pointer, [ir.Constant(i64, k)])
+
+        def load(pointer, k, n=1):  # n consecutive values from pointer[k], exactly those
+            if n == 1:
+                return builder.load(at(pointer, k), align=8)
+            vn = ir.VectorType(dbl, n)
+            return builder.load(builder.bitcast(at(pointer, k), vn.as_pointer()), align=8)
+
+        def store(value, pointer, k, n=1):
+            if n == 1:
+                builder.store(value, at(pointer, k), align=8)
+            else:
+                vn = ir.VectorType(dbl, n)
+                builder.store(value, builder.bitcast(at(pointer, k), vn.as_pointer()), align=8)
+
+        def lane(v, k):
+            return builder.extract_element(v, ir.Constant(i32, k))
+
+        def lanes(v, ks):  # a vector of v's lanes ks
+            return builder.shuffle_vector(v, v, ir.Constant(ir.VectorType(i32, len(ks)), ks))
+
+        def splat(x):
+            v = builder.insert_element(ir.Constant(vec, ir.Undefined), x, ir.Constant(i32, 0))
+            return lanes(v, [0] * 8)
+
+        def with_lane(v, k, x):
+            return builder.insert_element(v, x, ir.Constant(i32, k))
+
+        def row_of(pointer, r):  # the 8 values from row r's start (r + 1 of them its own)
+            start = _packed_index(r, 0)
+            if start + 8 <= 21:
+                return load(pointer, start, 8)
+            head = load(pointer, start, 4)  # row 5: 15..20, the block's last six
+            tail = load(pointer, start + 4, 2)
+            wide = lanes(tail, [0, 1, 0, 1])
+            return builder.shuffle_vector(head, wide, ir.Constant(ir.VectorType(i32, 8),
+                                                                  [0, 1, 2, 3, 4, 5, 6, 7]))
+
+        # M += added (21 values: 8, 8, 4 and 1), and the mark: the augmented block
+        for k, n in _pieces(21):
+            x = builder.fadd(load(m_block, k, n), load(added, k, n))
+            store(x, m_block, k, n)
+            store(x, mark, k, n)
+        # the factor's rows: L_r (unit diagonal, lanes past r unused) and D_r; lanes of a row
+        # beyond its diagonal never reach a lane the result keeps
+        L, D = [], []
+        for r in range(6):
+            v = row_of(l_block, r)
+            D.append(lane(v, r))
+            L.append(with_lane(v, r, ir.Constant(dbl, 1.0)))
+        # S = added + sum_r D_r L_r^T L_r, row j: sum over r >= j of (D_r L_r[j]) L_r
+        S = [row_of(added, j) for j in range(6)]
+        for r in range(6):
+            for j in range(r + 1):
+                t = D[r] if j == r else builder.fmul(lane(L[r], j), D[r])
+                S[j] = builder.call(fma, [splat(t), L[r], S[j]])
+        # refactor, the last dof first: row j -= (S_ij / S_ii) row i, then row i /= S_ii
+        for i in range(5, -1, -1):
+            d = lane(S[i], i)
+            inv = builder.fdiv(ir.Constant(dbl, 1.0), d)
+            store(inv, diag_inv, i)
+            for j in range(i):
+                sij = builder.fmul(lane(S[i], j), inv)
+                S[j] = builder.call(fma, [splat(builder.fneg(sij)), S[i], S[j]])
+            out = with_lane(builder.fmul(S[i], splat(inv)), i, d)  # L_i, then D_i
+            start = _packed_index(i, 0)
+            for k, n in _pieces(i + 1):
+                store(lanes(out, list(range(k, k + n))) if n > 1 else lane(out, k),
+                      l_block, start + k, n)
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
 @njit(cache=True)
 def _read_i64(address):
     return _i64_pointer(address)[0]
@@ -372,10 +493,8 @@ def _stack_array(n, llvm_type, numba_type):
 _scratch6 = _stack_array(6, ir.DoubleType(), types.float64)
 _scratch9 = _stack_array(9, ir.DoubleType(), types.float64)
 _scratch9b = _stack_array(9, ir.DoubleType(), types.float64)
-_scratch36 = _stack_array(36, ir.DoubleType(), types.float64)
-_scratch36b = _stack_array(36, ir.DoubleType(), types.float64)
 _scratch36c = _stack_array(36, ir.DoubleType(), types.float64)
-_scratch_index = _stack_array(21, ir.IntType(64), types.int64)
+_scratch21 = _stack_array(21, ir.DoubleType(), types.float64)
 
 
 # --------------------------------------------------------------------------- struct layout
@@ -751,7 +870,8 @@ def _munk(A, bx, by, bz, wx, wy, wz):
 
 @njit(cache=False, fastmath={"contract"})
 def _rotated_full(S, A, extra, R, T):
-    """R (A11 + diag(extra[:3])) R^T, lower triangle, into S's top-left 3x3 (A11 not diagonal)."""
+    """R (A11 + diag(extra[:3])) R^T, its lower triangle into the first 6 of S (packed like
+    the hull's block of M; A11 not diagonal)."""
     for i in range(3):
         for j in range(3):
             t = 0.0
@@ -759,9 +879,9 @@ def _rotated_full(S, A, extra, R, T):
                 t += R[3 * i + k] * A[6 * k + j]
             T[3 * i + j] = t + R[3 * i + j] * extra[j]  # R (A11 + diag(extra[:3]))
     for i in range(3):
-        for j in range(i + 1):  # (R A11 R^T)[i, j], lower triangle
-            S[6 * i + j] = (T[3 * i] * R[3 * j] + T[3 * i + 1] * R[3 * j + 1]
-                            + T[3 * i + 2] * R[3 * j + 2])
+        for j in range(i + 1):  # (R A11 R^T)[i, j], lower triangle, packed
+            S[_packed(i, j)] = (T[3 * i] * R[3 * j] + T[3 * i + 1] * R[3 * j + 1]
+                                + T[3 * i + 2] * R[3 * j + 2])
 
 
 @njit(cache=False, inline="always")
@@ -798,9 +918,8 @@ def _augment_mass_matrix(block, A, extra, r00, r01, r02, r10, r11, r12, r20, r21
     """Add T^T M_A T to the hull's block of ``M`` unless it is there already; returns True
     if the caller must refactor the whole matrix (``mj_factorM``).
 
-    The mark: after adding, the 6 augmented diagonal entries are copied to ``userdata``
-    (per MjData, at their places among the block's 21). If ``M`` still holds exactly those
-    values, the position stage did not run since (a re-evaluation from the velocity stage,
+    The mark: after adding, the block's 21 augmented entries are copied to ``userdata``
+    (per MjData). If ``M`` still holds exactly those values on the diagonal, the position stage did not run since (a re-evaluation from the velocity stage,
     ``mj_forwardSkip``), and M and its factor are already augmented: nothing is added twice.
     A freshly computed M cannot equal the mark, because on the diagonal the mark exceeds a
     rigid-body M by the added mass, which is strictly positive there.
@@ -808,21 +927,25 @@ def _augment_mass_matrix(block, A, extra, r00, r01, r02, r10, r11, r12, r20, r21
     The factor: if the hull's dofs are the root of their tree (no parent dof), MuJoCo's
     L^T D L factorization eliminates them last, so adding to their block changes only
     their 21 entries of ``qLD`` and 6 of ``qLDiagInv``: the hull block's Schur complement
-    is rebuilt from them, augmented and refactored in place (about 200 flops, against a
-    whole ``mj_factorM``). Otherwise the caller refactors everything.
+    is rebuilt from them, augmented and refactored in place (:func:`_augment_factor`, about
+    200 flops, against a whole ``mj_factorM``). Otherwise the caller refactors everything.
     """
-    idx = _scratch_index()
-    for k in range(MARK_SIZE):
-        idx[k] = int(block[H_MIDX + k])
+    root = block[H_ROOT] != 0.0
+    if root:  # the hull's rows are consecutive, M and qLD hold its 21 entries in a row
+        Mh = _offset(M, int(block[H_MIDX]))
+    else:  # anywhere in M: gathered, augmented, scattered back
+        Mh = _scratch21()
+        for k in range(MARK_SIZE):
+            Mh[k] = M[int(block[H_MIDX + k])]
     mark = int(block[H_UDATA])
     same = True
     for i in range(6):  # the diagonal: there the added mass is strictly positive
         k = i * (i + 3) // 2
-        same &= M[idx[k]] == userdata[mark + k]
+        same &= Mh[k] == userdata[mark + k]
     if same:
         return False
-    # T^T M_A T = [[R A11 R^T, R A12], [A21 R^T, A22]], its lower triangle into S
-    S = _scratch36()  # 6x6, row-major
+    # T^T M_A T = [[R A11 R^T, R A12], [A21 R^T, A22]], its lower triangle into S (packed)
+    S = _scratch21()
     R = _scratch9()  # 3x3, row-major
     T = _scratch9b()  # R A11, 3x3 row-major
     R[0], R[1], R[2] = r00, r01, r02
@@ -833,59 +956,27 @@ def _augment_mass_matrix(block, A, extra, r00, r01, r02, r10, r11, r12, r20, r21
             a12 = 0.0
             for k in range(3):
                 a12 += R[3 * i + k] * A[6 * k + 3 + j]
-            S[6 * (3 + j) + i] = a12  # (R A12)[i, j] = B[i, 3 + j] = B[3 + j, i]
+            S[_packed(3 + j, i)] = a12  # (R A12)[i, j] = B[i, 3 + j] = B[3 + j, i]
         for j in range(i + 1):
-            S[6 * (3 + i) + 3 + j] = A[6 * (3 + i) + 3 + j] + (extra[3 + i] if i == j else 0.0)
+            S[_packed(3 + i, 3 + j)] = (A[6 * (3 + i) + 3 + j]
+                                        + (extra[3 + i] if i == j else 0.0))
     if A[1] == 0.0 and A[2] == 0.0 and A[8] == 0.0:
         # A11 diagonal (the paper's M_A is): R diag(a) R^T = sum_k a_k r_k r_k^T
         a0, a1, a2 = A[0] + extra[0], A[7] + extra[1], A[14] + extra[2]
         for i in range(3):
             for j in range(i + 1):
-                S[6 * i + j] = (a0 * R[3 * i] * R[3 * j] + a1 * R[3 * i + 1] * R[3 * j + 1]
-                                + a2 * R[3 * i + 2] * R[3 * j + 2])
+                S[_packed(i, j)] = (a0 * R[3 * i] * R[3 * j] + a1 * R[3 * i + 1] * R[3 * j + 1]
+                                    + a2 * R[3 * i + 2] * R[3 * j + 2])
     else:
         _rotated_full(S, A, extra, R, T)
-    k = 0
-    for i in range(6):
-        for j in range(i + 1):
-            M[idx[k]] += S[6 * i + j]
-            k += 1
-        userdata[mark + k - 1] = M[idx[k - 1]]  # the mark: the augmented diagonal
-    if block[H_ROOT] == 0.0:
-        return True
-    # the hull block of the factor: unit lower L and diagonal D (qLD holds D on its diagonal)
-    L = _scratch36b()  # 6x6, row-major
-    D = _scratch6()
-    k = 0
-    for i in range(6):
-        for j in range(i):
-            L[6 * i + j] = qld[idx[k]]
-            k += 1
-        D[i] = qld[idx[k]]
-        k += 1
-    # S += L^T D L, the Schur complement the position stage factored (lower triangle)
-    for r in range(6):
-        for j in range(r + 1):
-            t = D[r] if j == r else L[6 * r + j] * D[r]
-            for i in range(j + 1):
-                S[6 * j + i] += t if i == r else t * L[6 * r + i]
-    # refactor it as MuJoCo does, eliminating the last dof first
-    dof = int(block[H_DOF])
-    for i in range(5, -1, -1):
-        inv = 1.0 / S[6 * i + i]
-        qld_diag_inv[dof + i] = inv
-        for j in range(i):
-            sij = S[6 * i + j] * inv
-            for k in range(j + 1):
-                S[6 * j + k] -= sij * S[6 * i + k]
-        for j in range(i):
-            S[6 * i + j] *= inv
-    k = 0
-    for i in range(6):
-        for j in range(i + 1):
-            qld[idx[k]] = S[6 * i + j]
-            k += 1
-    return False
+    if root:
+        _augment_factor(Mh, _offset(qld, int(block[H_MIDX])), _offset(qld_diag_inv,
+                        int(block[H_DOF])), _offset(userdata, mark), S)
+        return False
+    for k in range(MARK_SIZE):
+        M[int(block[H_MIDX + k])] = Mh[k] + S[k]
+        userdata[mark + k] = Mh[k] + S[k]  # the mark: the augmented block
+    return True
 
 
 @njit(cache=True)
@@ -1244,6 +1335,11 @@ def block_problems(model: mujoco.MjModel) -> list[str]:
             said = "are" if block[H_ROOT] else "are not"
             problems.append(f"the block says the hull's dofs {said} the root of their tree, "
                             "the model says otherwise")
+        first = int(block[H_MIDX])
+        if block[H_ROOT] and [int(x) for x in block[H_MIDX:H_MIDX + 21]] != list(
+                range(first, first + MARK_SIZE)):
+            problems.append("the block says the hull's dofs are the root of their tree, but "
+                            "its 21 mass-matrix indices are not consecutive")
     return problems
 
 
