@@ -16,7 +16,10 @@ Measures:
   work on a turning hull);
 * ``helix2000_wall_s``, ``helix2000_reference_wall_s``: wall time of the 2000 s roll-mass
   helix (Fig. 5) with the default MuJoCo settings, 1 s samples, and with the scipy
-  reference solver at its default tolerances; ``helix2000_position_error``: the largest
+  reference solver at its default tolerances, medians of 5 pairs of runs back to back;
+  ``helix2000_speedup``: the median of those pairs' ratios (reference / MuJoCo), which a
+  slow spell of the machine moves less than a ratio of the medians;
+  ``helix2000_position_error``: the largest
   distance between the two hull positions over the run, as a share of the path length
   (the reference at rtol 1e-9, tighter than 1e-8);
 * ``rollout_steps_per_s_1thread``, ``rollout_steps_per_s_2threads``: the batched
@@ -112,8 +115,9 @@ def step_ratio(integrator: str, nsteps: int = 1000, pairs: int = 200,
     or with ``from_rest`` the helix's start. From rest the two runs part at once: the bare
     model, with no water, falls without turning, and MuJoCo skips work that a turning hull
     needs (callgrind: about 1,300 instructions a step, 1 %, mostly libm's sin and cos), which
-    the from-rest ratio counts as the hook's. Measured side by side (2026-12-20), the ratio
-    from the moving state was 0.007 (RK4) and 0.009 (implicitfast) above the one from rest.
+    the from-rest ratio counts as the hook's. In three runs of this script (2026-12-20) the
+    ratio from the moving state was 0.007 above the one from rest with RK4, and 0.001 to
+    0.007 with implicitfast.
     """
     sim = Simulation(load(), timestep=0.02, integrator=integrator)
     state = None if from_rest else moving_state(sim)
@@ -166,17 +170,21 @@ def position_error(rows: np.ndarray, reference: np.ndarray) -> float:
     return float(gap / path)
 
 
-def helix(repeats: int = 3) -> dict:
+def helix(repeats: int = 5) -> dict:
+    """The 2000 s roll helix with MuJoCo and with the reference solver, ``repeats`` pairs of
+    runs back to back (the order alternating, :func:`paired`): their median walls, the
+    median of the pairs' ratios (``speedup``) and the position error."""
     params = load()
-    walls = {"mujoco": [], "reference": []}
     rows = {}
-    for _ in range(repeats):
-        for engine in walls:
-            t0 = time.perf_counter()
-            rows[engine] = simulate(params, HELIX.controls, HELIX.duration, engine=engine)
-            walls[engine].append(time.perf_counter() - t0)
-    return {"wall": statistics.median(walls["mujoco"]),
-            "reference_wall": statistics.median(walls["reference"]),
+
+    def run(engine):
+        t0 = time.perf_counter()
+        rows[engine] = simulate(params, HELIX.controls, HELIX.duration, engine=engine)
+        return time.perf_counter() - t0
+
+    mine, theirs, ratio = paired(lambda: run("mujoco"), lambda: run("reference"), repeats)
+    return {"wall": statistics.median(mine), "reference_wall": statistics.median(theirs),
+            "speedup": 1.0 / ratio,
             "error": position_error(rows["mujoco"], rows["reference"])}
 
 
@@ -212,13 +220,13 @@ def main():
     say(f"{'in an ocean':<14}{e['still']:>14,.0f}{e['ocean']:>17,.0f}{e['ratio']:>8.3f}"
         "   (still water / current, stratification and surface; coupled both)")
 
-    h = helix(repeats=1 if args.quick else 3)
+    h = helix(repeats=1 if args.quick else 5)
     out.update(helix2000_wall_s=h["wall"], helix2000_reference_wall_s=h["reference_wall"],
-               helix2000_position_error=h["error"])
+               helix2000_speedup=h["speedup"], helix2000_position_error=h["error"])
     say(f"\nroll-mass helix (Fig. 5), {HELIX.duration:g} s simulated, 1 s samples: MuJoCo "
         f"{h['wall']:.3f} s, reference {h['reference_wall']:.3f} s "
-        f"({h['reference_wall'] / h['wall']:.1f}x), position error {100 * h['error']:.4f} % "
-        "of the path")
+        f"({h['speedup']:.1f}x, the median of the pairs' ratios), position error "
+        f"{100 * h['error']:.4f} % of the path")
 
     # interleaved rounds, medians; plain mujoco.rollout of the same batch beside them: what
     # the machine gives one and two threads of MuJoCo at this moment
