@@ -919,8 +919,9 @@ def _augment_mass_matrix(block, A, extra, r00, r01, r02, r10, r11, r12, r20, r21
     if the caller must refactor the whole matrix (``mj_factorM``).
 
     The mark: after adding, the block's 21 augmented entries are copied to ``userdata``
-    (per MjData). If ``M`` still holds exactly those values on the diagonal, the position stage did not run since (a re-evaluation from the velocity stage,
-    ``mj_forwardSkip``), and M and its factor are already augmented: nothing is added twice.
+    (per MjData). If ``M`` still holds exactly those values on the diagonal, the position
+    stage did not run since (a re-evaluation from the velocity stage, ``mj_forwardSkip``),
+    and M and its factor are already augmented: nothing is added twice.
     A freshly computed M cannot equal the mark, because on the diagonal the mark exceeds a
     rigid-body M by the added mass, which is strictly positive there.
 
