@@ -61,6 +61,7 @@ from petrel_mj.environment import Current, Environment, Water  # noqa: E402
 from petrel_mj.params import load  # noqa: E402
 
 HELIX = EXPERIMENTS["helix-roll"]
+_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS  # what moving_state records
 
 
 def _seconds(sim: Simulation, nsteps: int, position=(0.0, 0.0, 0.0), state=None) -> float:
@@ -73,9 +74,6 @@ def _seconds(sim: Simulation, nsteps: int, position=(0.0, 0.0, 0.0), state=None)
     for _ in range(nsteps):  # one Python call per step, as a user's loop makes them
         mujoco.mj_step(sim.model, sim.data)
     return time.perf_counter() - t0
-
-
-_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 
 def moving_state(sim: Simulation, seconds: float = 100.0) -> np.ndarray:

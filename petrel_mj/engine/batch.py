@@ -80,6 +80,9 @@ _KIND = mujoco.mjtState.mjSTATE_FULLPHYSICS  # what mujoco.rollout records and s
 _CTRL = int(mujoco.mjtState.mjSTATE_CTRL)
 #: bytes of state a chunk may record (all members together); a chunk has at least one step
 CHUNK_BYTES = 32 * 2**20
+#: groups of members per thread, handed out as threads come free (4, 8, 16 and 32 measured
+#: alike)
+GROUPS_PER_THREAD = 4
 #: keys of a member's initial state, as :meth:`Simulation.reset` takes them
 INITIAL_KEYS = ("u0", "position", "angles", "nu")
 _NCOL = len(STATE_COLUMNS)
@@ -433,7 +436,8 @@ class BatchRollout:
         datas = self._datas_for(first)
         # groups of members, handed to the threads as they come free (balance when members
         # stop early); each thread steps its groups with its own Rollout and MjData
-        groups = iter(np.array_split(np.arange(batch), min(batch, 4 * self.threads)))
+        groups = iter(np.array_split(np.arange(batch),
+                                     min(batch, GROUPS_PER_THREAD * self.threads)))
         lock, errors, reports = threading.Lock(), [], queue.SimpleQueue()
 
         def report(seconds) -> None:

@@ -941,7 +941,7 @@ def _augment_mass_matrix(block, A, extra, r00, r01, r02, r10, r11, r12, r20, r21
     mark = int(block[H_UDATA])
     same = True
     for i in range(6):  # the diagonal: there the added mass is strictly positive
-        k = i * (i + 3) // 2
+        k = _packed(i, i)
         same &= Mh[k] == userdata[mark + k]
     if same:
         return False
@@ -975,8 +975,9 @@ def _augment_mass_matrix(block, A, extra, r00, r01, r02, r10, r11, r12, r20, r21
                         int(block[H_DOF])), _offset(userdata, mark), S)
         return False
     for k in range(MARK_SIZE):
-        M[int(block[H_MIDX + k])] = Mh[k] + S[k]
-        userdata[mark + k] = Mh[k] + S[k]  # the mark: the augmented block
+        x = Mh[k] + S[k]
+        M[int(block[H_MIDX + k])] = x
+        userdata[mark + k] = x  # the mark: the augmented block
     return True
 
 
