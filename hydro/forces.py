@@ -38,7 +38,10 @@ _JIT = dict(cache=True, nogil=True)
 # hook's time for a tenth of its instructions), so the common cases are computed inline here
 # with Cephes' atan (S. L. Moshier, Cephes Math Library, atan.c: a rational minimax
 # approximation on three ranges, peak relative error 1.8e-16 in IEEE double), within 2 ulps
-# of libm's (tests/test_physics.py); every other case (x <= 0, infinities, NaN) calls libm.
+# of libm's (tests/test_physics.py). The flow angles take no call at all: their special
+# cases (a zero, an infinity, NaN) are libm's values written out (:func:`_atan2_right`,
+# :func:`asin`), for a call, even one never taken, makes the compiler keep every value that
+# lives across it in memory (measured in the hook: ``docs/added_mass.md#speed``).
 _T3P8 = 2.41421356237309504880  # tan(3 pi / 8)
 _MOREBITS = 6.123233995736765886130e-17  # pi / 2 - float(pi / 2)
 _ATAN_P = (-8.750608600031904122785e-1, -1.615753718733365076637e1, -7.500855792314704667340e1,
@@ -73,12 +76,31 @@ def atan2(y, x):
 
 
 @njit(inline="always", **_JIT)
+def _atan2_right(y, x):
+    """math.atan2(y, x) for x >= +0.0 or NaN (not -0.0, not negative), with no call: the
+    inline atan for finite y and finite x > 0, libm's values (C99 Annex F) elsewhere."""
+    a = abs(y)
+    if x > 0.0 and x < math.inf and a < math.inf:
+        return _atan(y / x)
+    if x != x or y != y:
+        return x + y  # NaN
+    if x == math.inf:
+        return math.copysign(0.25 * math.pi if a == math.inf else 0.0, y)
+    if a == math.inf or y != 0.0:  # x finite (so +0.0 here) or y infinite
+        return math.copysign(0.5 * math.pi, y)
+    return y  # atan2(+-0, +0) = +-0
+
+
+@njit(inline="always", **_JIT)
 def asin(s):
-    """math.asin(s) for -1 <= s <= 1: atan(s / sqrt(1 - s^2)) inline, libm's at +-1."""
+    """math.asin(s): atan(s / sqrt(1 - s^2)) inline for -1 < s < 1, with no call: +-pi/2 at
+    +-1, NaN beyond (as libm)."""
     c = math.sqrt((1.0 - s) * (1.0 + s))
     if c > 0.0:
         return _atan(s / c)
-    return math.asin(s)
+    if c == 0.0:
+        return math.copysign(0.5 * math.pi, s)
+    return s + c  # NaN: |s| > 1 or s NaN
 
 
 @njit(inline="always", **_JIT)
@@ -90,7 +112,7 @@ def flow_angles(u, v, w):
     V = math.sqrt(u * u + v * v + w * w)
     if V <= 0.0:
         return 0.0, 0.0, 0.0
-    alpha = atan2(-v, u)
+    alpha = _atan2_right(-v, u)  # u >= +0.0 or NaN here (viscous_wrench passes |u|)
     s = -w / V
     if s > 1.0:
         s = 1.0
@@ -193,11 +215,13 @@ def replay_yaw_couple(delta_r, up_x, c):
 
 @njit(inline="always", **_JIT)
 def hydro_wrench(u, v, w, p, q, r, up_x, up_y, up_z, delta_b, n, delta_h, delta_v, delta_r,
-                 buoyancy, c, viscous, propeller, hydrostatic):
+                 buoyancy, c, viscous, propeller, hydrostatic, replay=True):
     """Sum of the enabled terms: viscous, propeller, hydrostatic (paper frame).
 
     delta_r (rad) is the roll pendulum's angle; it enters only through the Fig. 5 replay
     couple (:func:`replay_yaw_couple`), which belongs to the hydrostatic (gravity) terms.
+    ``replay`` False leaves the couple out, for a caller that has seen c[YAW_SIGN] = 1 (where
+    it is 0) and wants no sine in its compiled code (the hook's still-water path).
     """
     X = Y = Z = K = M = N = 0.0
     if viscous:
@@ -209,7 +233,8 @@ def hydro_wrench(u, v, w, p, q, r, up_x, up_y, up_z, delta_b, n, delta_h, delta_
     if hydrostatic:
         a = hydrostatic_wrench(up_x, up_y, up_z, buoyancy, delta_b, c)
         X += a[0]; Y += a[1]; Z += a[2]; K += a[3]; M += a[4]; N += a[5]  # noqa: E702
-        M += replay_yaw_couple(delta_r, up_x, c)
+        if replay:
+            M += replay_yaw_couple(delta_r, up_x, c)
     return X, Y, Z, K, M, N
 
 

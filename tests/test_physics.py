@@ -545,3 +545,43 @@ def test_inline_atan2_and_asin_match_libm_within_two_ulps():
     for got, want in ((got_a, want_a), (got_s, want_s)):
         assert _ulps(got, want).max() == 0
         assert np.array_equal(np.signbit(got), np.signbit(want))
+
+
+def test_the_flow_angles_special_cases_are_libms_without_a_call():
+    """The attack angle's atan2 for x >= +0 (hydro.forces._atan2_right) and asin hold no libm
+    call: at zeros, infinities and NaN they give libm's values written out, signed zeros
+    included; elsewhere the inline atan, within 2 ulps of libm."""
+    from numba import njit
+
+    from petrel_mj.hydro.forces import _atan2_right, asin
+
+    @njit
+    def both(y, x, s):
+        a, b = np.empty(y.size), np.empty(s.size)
+        for i in range(y.size):
+            a[i] = _atan2_right(y[i], x[i])
+        for i in range(s.size):
+            b[i] = asin(s[i])
+        return a, b
+
+    inf, nan = math.inf, math.nan
+    special = [(0.0, 0.0), (-0.0, 0.0), (1.0, 0.0), (-2.5, 0.0), (5e-324, 0.0), (-5e-324, 0.0),
+               (inf, 0.0), (-inf, 0.0), (inf, 3.0), (-inf, 1e-300), (1.0, inf), (-1.0, inf),
+               (0.0, inf), (-0.0, inf), (inf, inf), (-inf, inf), (nan, 1.0), (nan, 0.0),
+               (1.0, nan), (nan, inf), (0.0, 5e-324), (-0.0, 2.0), (1e308, 1e-308)]
+    ys, xs = (np.array(v) for v in zip(*special))
+    ss = np.array([1.0, -1.0, 1.5, -2.0, inf, -inf, nan, 0.0, -0.0, 5e-324])
+    got_a, got_s = both(ys, xs, ss)
+    want_a = np.array([math.atan2(a, b) for a, b in special])
+    with np.errstate(invalid="ignore"):
+        want_s = np.arcsin(ss)  # math.asin raises beyond [-1, 1]; libm's value is NaN
+    for got, want in ((got_a, want_a), (got_s, want_s)):
+        assert _ulps(got, want).max() == 0  # NaN where libm's is NaN, else the same number
+        number = ~np.isnan(want)
+        assert np.array_equal(np.signbit(got[number]), np.signbit(want[number]))
+    # and between the special arguments, the inline atan
+    rng = np.random.default_rng(11)
+    y = rng.choice([-1.0, 1.0], 1000) * 10.0 ** rng.uniform(-12, 12, 1000)
+    x = 10.0 ** rng.uniform(-12, 12, 1000)
+    got_a, _ = both(y, x, ss[:0])
+    assert _ulps(got_a, [math.atan2(a, b) for a, b in zip(y, x)]).max() <= 2

@@ -104,7 +104,8 @@ from petrel_mj.errors import HookBlockError, HookError
 from petrel_mj.hydro import environment as henv
 from petrel_mj.hydro.environment import (E_FLAGS, ENV_CURRENT, current_terms, ocean_wrench,
                                          section_size)
-from petrel_mj.hydro.layout import KP, L, MQ, NR, RHO, S, X0, YA, ZB
+from petrel_mj.hydro.forces import hydro_wrench
+from petrel_mj.hydro.layout import KP, L, MQ, NR, RHO, S, X0, YA, YAW_SIGN, ZB
 from petrel_mj.hydro.layout import SIZE as HYDRO_SIZE
 
 MAGIC = 73758233.0  # first value of a PETREL hook block ("PETREL" on a phone keypad)
@@ -740,7 +741,47 @@ def apply_block(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, d
     ``damping_dt`` > 0: also add ``damping_dt`` times the hydrodynamic damping to M
     (:func:`_implicit_damping`). ``act``, ``time``: the MjData's activations and time (the
     bladder's dynamics, a time-varying current). Returns True if the caller must refactor M
-    with ``mj_factorM``."""
+    with ``mj_factorM``.
+
+    The paper's still water (:func:`_still_water`) runs a copy of :func:`_apply` compiled for
+    it, which holds no call: a call, even on a branch not taken, makes the compiler keep the
+    values live across it in memory (measured: ``docs/added_mass.md#speed``). Everything
+    else calls :func:`_apply_any`. Both are the one body, :func:`_apply`."""
+    if _still_water(block):
+        return _apply(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc,
+                      damping_dt, act, time, True)
+    return _apply_any(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc,
+                      damping_dt, act, time)
+
+
+@njit(cache=False, inline="always")
+def _still_water(block):
+    """True if the block asks for nothing beyond the paper's model in still water: no
+    environment (its flags 0), no Munk terms, the hull the root of its tree, M_A's
+    translational block diagonal and the physical yaw couple (c[YAW_SIGN] = 1, no replay
+    couple). Read at every call: these are parameters, which may be edited in place."""
+    A = _offset(block, H_MA)
+    c = _offset(block, H_HYDRO)
+    env = _offset(block, int(block[H_ENV]))
+    return (int(env[E_FLAGS]) == 0 and (int(block[H_FLAGS]) & MUNK) == 0
+            and block[H_ROOT] != 0.0 and A[1] == 0.0 and A[2] == 0.0 and A[8] == 0.0
+            and c[YAW_SIGN] == 1.0)
+
+
+@njit(cache=False, fastmath={"contract"})  # not inlined: the general case is one call
+def _apply_any(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, damping_dt, act,
+               time):
+    """:func:`_apply` for any block (currents, water tables, a free surface, Munk terms, a
+    hull below other joints, any M_A, the Fig. 5 replay couple)."""
+    return _apply(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, damping_dt,
+                  act, time, False)
+
+
+@njit(cache=False, fastmath={"contract"}, inline="always")
+def _apply(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, damping_dt, act, time,
+           still):
+    """The body of :func:`apply_block`. ``still`` (a constant where it is inlined): the block
+    passed :func:`_still_water`, so the branches for anything else are compiled out."""
     refactor = False
     flags = int(block[H_FLAGS])
     qa = int(block[H_QPOS])
@@ -765,7 +806,7 @@ def apply_block(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, d
     # the current (world axes: x = xi, y = -zeta, z = eta) and the water's accelerations
     ax = ay = az = 0.0  # the current's rate of change along the path, MuJoCo body axes
     mx = my = mz = 0.0  # the water's own acceleration, MuJoCo body axes
-    if (eflags & ENV_CURRENT) != 0:
+    if not still and (eflags & ENV_CURRENT) != 0:
         e = H_ENV_SIZES
         k = current_terms(env, int(block[e]), int(block[e + 1]), int(block[e + 2]),
                           int(block[e + 3]), time, qpos[qa], qpos[qa + 2], -qpos[qa + 1],
@@ -795,18 +836,26 @@ def apply_block(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, d
     delta_r = qpos[int(block[H_ROLL])]
 
     # paper frame: (u, v, w) = (bx, bz, -by), (p, q, r) = (wx, wz, -wy); up = R^T e_z
-    e = H_ENV_SIZES
-    X, Y, Z, K, Mm, N, scale = ocean_wrench(
-        bx, bz, -by, wx, wz, -wy, r20, r22, -r21, qpos[qa + 2], mx, mz, -my, delta_b, n,
-        delta_h, delta_v, delta_r, block[H_BUOYANCY], c, env,
-        (int(block[e]), int(block[e + 1]), int(block[e + 2]), int(block[e + 3]),
-         int(block[e + 4])),
-        (flags & VISCOUS) != 0, (flags & PROPELLER) != 0, (flags & HYDROSTATIC) != 0)
+    viscous, propeller = (flags & VISCOUS) != 0, (flags & PROPELLER) != 0
+    hydrostatic = (flags & HYDROSTATIC) != 0
+    if still:  # ocean_wrench in water with its flags 0 is hydro_wrench; c[YAW_SIGN] = 1
+        X, Y, Z, K, Mm, N = hydro_wrench(bx, bz, -by, wx, wz, -wy, r20, r22, -r21, delta_b, n,
+                                         delta_h, delta_v, delta_r, block[H_BUOYANCY], c,
+                                         viscous, propeller, hydrostatic, False)
+        scale = 1.0
+    else:
+        e = H_ENV_SIZES
+        X, Y, Z, K, Mm, N, scale = ocean_wrench(
+            bx, bz, -by, wx, wz, -wy, r20, r22, -r21, qpos[qa + 2], mx, mz, -my, delta_b, n,
+            delta_h, delta_v, delta_r, block[H_BUOYANCY], c, env,
+            (int(block[e]), int(block[e + 1]), int(block[e + 2]), int(block[e + 3]),
+             int(block[e + 4])),
+            viscous, propeller, hydrostatic)
     fx, fy, fz = X, -Z, Y  # MuJoCo body frame
     tx, ty, tz = K, -N, Mm
     if (flags & ADDED_MASS) != 0:
         A = _offset(block, H_MA)
-        if scale != 1.0:  # the water's density, the hull's submerged share
+        if not still and scale != 1.0:  # the water's density, the hull's submerged share
             As = _scratch36c()
             for k in range(36):
                 As[k] = A[k] * scale
@@ -830,7 +879,7 @@ def apply_block(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, d
         tx -= A[18] * c0 + A[19] * c1 + A[20] * c2
         ty -= A[24] * c0 + A[25] * c1 + A[26] * c2
         tz -= A[30] * c0 + A[31] * c1 + A[32] * c2
-        if (flags & MUNK) != 0:
+        if not still and (flags & MUNK) != 0:
             m0, m1, m2, m3, m4, m5 = _munk(A, bx, by, bz, wx, wy, wz)
             fx -= m0
             fy -= m1
@@ -839,7 +888,7 @@ def apply_block(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, d
             ty -= m4
             tz -= m5
         refactor = _augment_mass_matrix(block, A, extra, r00, r01, r02, r10, r11, r12, r20,
-                                        r21, r22, M, qld, qld_diag_inv, userdata)
+                                        r21, r22, M, qld, qld_diag_inv, userdata, still)
     qfrc[da] += r00 * fx + r01 * fy + r02 * fz
     qfrc[da + 1] += r10 * fx + r11 * fy + r12 * fz
     qfrc[da + 2] += r20 * fx + r21 * fy + r22 * fz
@@ -914,7 +963,7 @@ def _implicit_damping(out, dt, bx, by, bz, c):
 
 @njit(cache=False, inline="always")
 def _augment_mass_matrix(block, A, extra, r00, r01, r02, r10, r11, r12, r20, r21, r22, M, qld,
-                         qld_diag_inv, userdata):
+                         qld_diag_inv, userdata, still):
     """Add T^T M_A T to the hull's block of ``M`` unless it is there already; returns True
     if the caller must refactor the whole matrix (``mj_factorM``).
 
@@ -931,7 +980,7 @@ def _augment_mass_matrix(block, A, extra, r00, r01, r02, r10, r11, r12, r20, r21
     is rebuilt from them, augmented and refactored in place (:func:`_augment_factor`, about
     200 flops, against a whole ``mj_factorM``). Otherwise the caller refactors everything.
     """
-    root = block[H_ROOT] != 0.0
+    root = still or block[H_ROOT] != 0.0  # still: _still_water saw it
     if root:  # the hull's rows are consecutive, M and qLD hold its 21 entries in a row
         Mh = _offset(M, int(block[H_MIDX]))
     else:  # anywhere in M: gathered, augmented, scattered back
@@ -961,7 +1010,7 @@ def _augment_mass_matrix(block, A, extra, r00, r01, r02, r10, r11, r12, r20, r21
         for j in range(i + 1):
             S[_packed(3 + i, 3 + j)] = (A[6 * (3 + i) + 3 + j]
                                         + (extra[3 + i] if i == j else 0.0))
-    if A[1] == 0.0 and A[2] == 0.0 and A[8] == 0.0:
+    if still or (A[1] == 0.0 and A[2] == 0.0 and A[8] == 0.0):
         # A11 diagonal (the paper's M_A is): R diag(a) R^T = sum_k a_k r_k r_k^T
         a0, a1, a2 = A[0] + extra[0], A[7] + extra[1], A[14] + extra[2]
         for i in range(3):
