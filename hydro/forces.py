@@ -39,7 +39,7 @@ _JIT = dict(cache=True, nogil=True)
 # with Cephes' atan (S. L. Moshier, Cephes Math Library, atan.c: a rational minimax
 # approximation on three ranges, peak relative error 1.8e-16 in IEEE double), within 2 ulps
 # of libm's (tests/test_physics.py). The flow angles take no call at all: their special
-# cases (a zero, an infinity, NaN) are libm's values written out (:func:`_atan2_right`,
+# cases (a zero, an infinity, NaN) are libm's values written out (:func:`_atan2_nocall`,
 # :func:`asin`), for a call, even one never taken, makes the compiler keep every value that
 # lives across it in memory (measured in the hook: ``docs/added_mass.md#speed``).
 _T3P8 = 2.41421356237309504880  # tan(3 pi / 8)
@@ -75,20 +75,35 @@ def atan2(y, x):
     return math.atan2(y, x)
 
 
+_PI_LO = 1.2246467991473532e-16  # pi - float(pi)
+
+
 @njit(inline="always", **_JIT)
-def _atan2_right(y, x):
-    """math.atan2(y, x) for x >= +0.0 or NaN (not -0.0, not negative), with no call: the
-    inline atan for finite y and finite x > 0, libm's values (C99 Annex F) elsewhere."""
+def _atan2_nocall(y, x):
+    """math.atan2(y, x) with no call: the inline atan for finite y and finite x != 0 (for
+    x < 0, pi - atan(|y| / |x|) with the sign of y), libm's values (C99 Annex F) at zeros,
+    infinities and NaN."""
     a = abs(y)
-    if x > 0.0 and x < math.inf and a < math.inf:
-        return _atan(y / x)
+    if a < math.inf and x < math.inf and x > -math.inf:  # y and x finite (NaN fails)
+        if x > 0.0:
+            return _atan(y / x)
+        if x < 0.0:
+            return math.copysign((math.pi - _atan(a / -x)) + _PI_LO, y)
     if x != x or y != y:
         return x + y  # NaN
-    if x == math.inf:
-        return math.copysign(0.25 * math.pi if a == math.inf else 0.0, y)
-    if a == math.inf or y != 0.0:  # x finite (so +0.0 here) or y infinite
+    if a == math.inf:
+        if x == math.inf:
+            return math.copysign(0.25 * math.pi, y)
+        if x == -math.inf:
+            return math.copysign(0.75 * math.pi, y)
         return math.copysign(0.5 * math.pi, y)
-    return y  # atan2(+-0, +0) = +-0
+    if x == math.inf:  # y finite from here on
+        return math.copysign(0.0, y)
+    if x == -math.inf:
+        return math.copysign(math.pi, y)
+    if y != 0.0:  # x is +-0
+        return math.copysign(0.5 * math.pi, y)
+    return math.copysign(math.pi, y) if math.copysign(1.0, x) < 0.0 else y
 
 
 @njit(inline="always", **_JIT)
@@ -112,7 +127,7 @@ def flow_angles(u, v, w):
     V = math.sqrt(u * u + v * v + w * w)
     if V <= 0.0:
         return 0.0, 0.0, 0.0
-    alpha = _atan2_right(-v, u)  # u >= +0.0 or NaN here (viscous_wrench passes |u|)
+    alpha = _atan2_nocall(-v, u)
     s = -w / V
     if s > 1.0:
         s = 1.0

@@ -506,13 +506,12 @@ def _ulps(got, ref):
     return np.where(same, 0.0, np.abs(got - ref) / np.spacing(np.abs(ref)))
 
 
-def test_inline_atan2_and_asin_match_libm_within_two_ulps():
-    """hydro.forces.atan2 / asin (Cephes' atan inline, libm's elsewhere) against math.atan2 /
-    math.asin: within 2 ulps over twelve decades and O(1) arguments, and exactly libm's
-    answer (signed zeros, +-pi, +-pi/2, NaN) at every special argument."""
+def _compiled_angles(atan2):
+    """A compiled loop: (atan2(y, x) for each pair, hydro.forces.asin(s) for each s), as the
+    hook inlines them."""
     from numba import njit
 
-    from petrel_mj.hydro.forces import asin, atan2
+    from petrel_mj.hydro.forces import asin
 
     @njit
     def both(y, x, s):
@@ -522,6 +521,17 @@ def test_inline_atan2_and_asin_match_libm_within_two_ulps():
         for i in range(s.size):
             b[i] = asin(s[i])
         return a, b
+
+    return both
+
+
+def test_inline_atan2_and_asin_match_libm_within_two_ulps():
+    """hydro.forces.atan2 / asin (Cephes' atan inline, libm's elsewhere) against math.atan2 /
+    math.asin: within 2 ulps over twelve decades and O(1) arguments, and exactly libm's
+    answer (signed zeros, +-pi, +-pi/2, NaN) at every special argument."""
+    from petrel_mj.hydro.forces import atan2
+
+    both = _compiled_angles(atan2)
 
     rng = np.random.default_rng(7)
     n = 100_000
@@ -548,27 +558,21 @@ def test_inline_atan2_and_asin_match_libm_within_two_ulps():
 
 
 def test_the_flow_angles_special_cases_are_libms_without_a_call():
-    """The attack angle's atan2 for x >= +0 (hydro.forces._atan2_right) and asin hold no libm
-    call: at zeros, infinities and NaN they give libm's values written out, signed zeros
-    included; elsewhere the inline atan, within 2 ulps of libm."""
-    from numba import njit
+    """The flow angles' atan2 (hydro.forces._atan2_nocall) and asin hold no libm call: at
+    zeros, infinities and NaN they give libm's values written out, signed zeros included;
+    elsewhere the inline atan, within 2 ulps of libm, for x of either sign."""
+    from petrel_mj.hydro.forces import _atan2_nocall
 
-    from petrel_mj.hydro.forces import _atan2_right, asin
-
-    @njit
-    def both(y, x, s):
-        a, b = np.empty(y.size), np.empty(s.size)
-        for i in range(y.size):
-            a[i] = _atan2_right(y[i], x[i])
-        for i in range(s.size):
-            b[i] = asin(s[i])
-        return a, b
+    both = _compiled_angles(_atan2_nocall)
 
     inf, nan = math.inf, math.nan
     special = [(0.0, 0.0), (-0.0, 0.0), (1.0, 0.0), (-2.5, 0.0), (5e-324, 0.0), (-5e-324, 0.0),
                (inf, 0.0), (-inf, 0.0), (inf, 3.0), (-inf, 1e-300), (1.0, inf), (-1.0, inf),
                (0.0, inf), (-0.0, inf), (inf, inf), (-inf, inf), (nan, 1.0), (nan, 0.0),
-               (1.0, nan), (nan, inf), (0.0, 5e-324), (-0.0, 2.0), (1e308, 1e-308)]
+               (1.0, nan), (nan, inf), (0.0, 5e-324), (-0.0, 2.0), (1e308, 1e-308),
+               (0.0, -0.0), (-0.0, -0.0), (1.0, -0.0), (-1.0, -0.0), (0.0, -1.0), (-0.0, -1.0),
+               (inf, -1.0), (-inf, -inf), (inf, -inf), (2.0, -inf),
+               (-2.0, -inf), (0.0, -inf), (-0.0, -inf), (nan, -1.0), (-1.0, -nan)]
     ys, xs = (np.array(v) for v in zip(*special))
     ss = np.array([1.0, -1.0, 1.5, -2.0, inf, -inf, nan, 0.0, -0.0, 5e-324])
     got_a, got_s = both(ys, xs, ss)
@@ -581,7 +585,10 @@ def test_the_flow_angles_special_cases_are_libms_without_a_call():
         assert np.array_equal(np.signbit(got[number]), np.signbit(want[number]))
     # and between the special arguments, the inline atan
     rng = np.random.default_rng(11)
-    y = rng.choice([-1.0, 1.0], 1000) * 10.0 ** rng.uniform(-12, 12, 1000)
-    x = 10.0 ** rng.uniform(-12, 12, 1000)
+    n = 100_000
+    y = np.concatenate([rng.choice([-1.0, 1.0], n) * 10.0 ** rng.uniform(-12, 12, n),
+                        rng.uniform(-3, 3, n)])
+    x = np.concatenate([rng.choice([-1.0, 1.0], n) * 10.0 ** rng.uniform(-12, 12, n),
+                        rng.uniform(-3, 3, n)])
     got_a, _ = both(y, x, ss[:0])
     assert _ulps(got_a, [math.atan2(a, b) for a, b in zip(y, x)]).max() <= 2

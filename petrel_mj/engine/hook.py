@@ -18,6 +18,9 @@ What the hook does, at MuJoCo's passive stage (MuJoCo body frame x fwd, y port, 
    density and the free surface; still water by default, where it is
    :func:`petrel_mj.hydro.forces.hydro_wrench` unchanged); they are converted once (paper
    (x, y, z) = MuJoCo (x, z, -y)) and added to ``qfrc_passive`` of the hull's free joint.
+   For the paper's vehicle in still water this runs in a copy of the body compiled without
+   the branches for anything else, which holds no call (:func:`apply_block`,
+   ``docs/added_mass.md#speed``).
 2. the added mass M_A enters the mass matrix itself: T^T M_A T is added to the hull's
    6x6 block of ``d.M``, with T = blockdiag(R^T, I) mapping free-joint velocity (world
    linear, body angular) to body velocity, and the factor ``d.qLD`` / ``d.qLDiagInv`` is
@@ -743,13 +746,13 @@ def apply_block(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, d
     bladder's dynamics, a time-varying current). Returns True if the caller must refactor M
     with ``mj_factorM``.
 
-    The paper's still water (:func:`_still_water`) runs a copy of :func:`_apply` compiled for
-    it, which holds no call: a call, even on a branch not taken, makes the compiler keep the
-    values live across it in memory (measured: ``docs/added_mass.md#speed``). Everything
-    else calls :func:`_apply_any`. Both are the one body, :func:`_apply`."""
+    The paper's still water (:func:`_still_water`) runs a copy of the body compiled for it
+    (:func:`_applier`), which holds no call: a call, even on a branch not taken, makes the
+    compiler keep the values live across it in memory (measured:
+    ``docs/added_mass.md#speed``). Everything else runs the copy for any block."""
     if _still_water(block):
-        return _apply(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc,
-                      damping_dt, act, time, True)
+        return _apply_still(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc,
+                            damping_dt, act, time)
     return _apply_any(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc,
                       damping_dt, act, time)
 
@@ -768,134 +771,144 @@ def _still_water(block):
             and c[YAW_SIGN] == 1.0)
 
 
-@njit(cache=False, fastmath={"contract"})  # not inlined: the general case is one call
-def _apply_any(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, damping_dt, act,
+# the copy for any block calls the one wrench compiled on its own (numba caches it on disk)
+# where the still copy inlines it: compiling the hook took 7.8 to 8.2 s (2026-12-21), against
+# 5.6 to 6.0 s for the single body before and 15.5 s with the wrench inlined in both copies
+_ocean_wrench_called = njit(cache=True, nogil=True)(ocean_wrench.py_func)
+
+
+def _applier(still):
+    """The body of :func:`apply_block`, compiled with ``still`` a constant: True for a block
+    that passed :func:`_still_water` (the branches for anything else are compiled out),
+    False for any block (currents, water tables, a free surface, Munk terms, a hull below
+    other joints, any M_A, the Fig. 5 replay couple). ``general`` (its negation) guards the
+    branches for anything else: numba prunes a branch on a constant before it compiles it,
+    so each copy compiles only its own code."""
+    general = not still
+
+    @njit(cache=False, fastmath={"contract"})
+    def _apply(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, damping_dt, act,
                time):
-    """:func:`_apply` for any block (currents, water tables, a free surface, Munk terms, a
-    hull below other joints, any M_A, the Fig. 5 replay couple)."""
-    return _apply(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, damping_dt,
-                  act, time, False)
+        refactor = False
+        flags = int(block[H_FLAGS])
+        qa = int(block[H_QPOS])
+        da = int(block[H_DOF])
+        c = _offset(block, H_HYDRO)
+        env = _offset(block, int(block[H_ENV]))
+        eflags = int(env[E_FLAGS])
+        # rotation body -> world from the free joint's quaternion (w, x, y, z)
+        qw, qx, qy, qz = qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6]
+        s = 1.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
+        r00 = 1.0 - 2.0 * s * (qy * qy + qz * qz)
+        r01 = 2.0 * s * (qx * qy - qz * qw)
+        r02 = 2.0 * s * (qx * qz + qy * qw)
+        r10 = 2.0 * s * (qx * qy + qz * qw)
+        r11 = 1.0 - 2.0 * s * (qx * qx + qz * qz)
+        r12 = 2.0 * s * (qy * qz - qx * qw)
+        r20 = 2.0 * s * (qx * qz - qy * qw)
+        r21 = 2.0 * s * (qy * qz + qx * qw)
+        r22 = 1.0 - 2.0 * s * (qx * qx + qy * qy)
+        vx, vy, vz = qvel[da], qvel[da + 1], qvel[da + 2]  # world frame
+        wx, wy, wz = qvel[da + 3], qvel[da + 4], qvel[da + 5]  # body frame
+        # the current (world axes: x = xi, y = -zeta, z = eta) and the water's accelerations
+        ax = ay = az = 0.0  # the current's rate of change along the path, MuJoCo body axes
+        mx = my = mz = 0.0  # the water's own acceleration, MuJoCo body axes
+        if general and (eflags & ENV_CURRENT) != 0:
+            e = H_ENV_SIZES
+            k = current_terms(env, int(block[e]), int(block[e + 1]), int(block[e + 2]),
+                              int(block[e + 3]), time, qpos[qa], qpos[qa + 2], -qpos[qa + 1],
+                              vx, vz, -vy)
+            vx -= k[0]  # from here on: velocity relative to the water
+            vy += k[2]
+            vz -= k[1]
+            pwx, pwy, pwz = k[3], -k[5], k[4]
+            mwx, mwy, mwz = k[6], -k[8], k[7]
+            ax = r00 * pwx + r10 * pwy + r20 * pwz
+            ay = r01 * pwx + r11 * pwy + r21 * pwz
+            az = r02 * pwx + r12 * pwy + r22 * pwz
+            mx = r00 * mwx + r10 * mwy + r20 * mwz
+            my = r01 * mwx + r11 * mwy + r21 * mwz
+            mz = r02 * mwx + r12 * mwy + r22 * mwz
+        bx = r00 * vx + r10 * vy + r20 * vz  # body-frame linear velocity R^T v (through the water)
+        by = r01 * vx + r11 * vy + r21 * vz
+        bz = r02 * vx + r12 * vy + r22 * vz
 
+        act_db = int(block[H_ACT_DB])
+        raw_db = act[act_db - 1] if act_db > 0 else ctrl[int(block[H_CTRL_DB])]
+        delta_b = min(max(raw_db, block[H_DB_RANGE]), block[H_DB_RANGE + 1])
+        n = min(max(ctrl[int(block[H_CTRL_N])], block[H_N_RANGE]), block[H_N_RANGE + 1])
+        f0 = H_FIN
+        delta_h = 0.5 * (qpos[int(block[f0])] + qpos[int(block[f0 + 1])])
+        delta_v = 0.5 * (qpos[int(block[f0 + 2])] + qpos[int(block[f0 + 3])])
+        delta_r = qpos[int(block[H_ROLL])]
 
-@njit(cache=False, fastmath={"contract"}, inline="always")
-def _apply(block, qpos, qvel, ctrl, M, qld, qld_diag_inv, userdata, qfrc, damping_dt, act, time,
-           still):
-    """The body of :func:`apply_block`. ``still`` (a constant where it is inlined): the block
-    passed :func:`_still_water`, so the branches for anything else are compiled out."""
-    refactor = False
-    flags = int(block[H_FLAGS])
-    qa = int(block[H_QPOS])
-    da = int(block[H_DOF])
-    c = _offset(block, H_HYDRO)
-    env = _offset(block, int(block[H_ENV]))
-    eflags = int(env[E_FLAGS])
-    # rotation body -> world from the free joint's quaternion (w, x, y, z)
-    qw, qx, qy, qz = qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6]
-    s = 1.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
-    r00 = 1.0 - 2.0 * s * (qy * qy + qz * qz)
-    r01 = 2.0 * s * (qx * qy - qz * qw)
-    r02 = 2.0 * s * (qx * qz + qy * qw)
-    r10 = 2.0 * s * (qx * qy + qz * qw)
-    r11 = 1.0 - 2.0 * s * (qx * qx + qz * qz)
-    r12 = 2.0 * s * (qy * qz - qx * qw)
-    r20 = 2.0 * s * (qx * qz - qy * qw)
-    r21 = 2.0 * s * (qy * qz + qx * qw)
-    r22 = 1.0 - 2.0 * s * (qx * qx + qy * qy)
-    vx, vy, vz = qvel[da], qvel[da + 1], qvel[da + 2]  # world frame
-    wx, wy, wz = qvel[da + 3], qvel[da + 4], qvel[da + 5]  # body frame
-    # the current (world axes: x = xi, y = -zeta, z = eta) and the water's accelerations
-    ax = ay = az = 0.0  # the current's rate of change along the path, MuJoCo body axes
-    mx = my = mz = 0.0  # the water's own acceleration, MuJoCo body axes
-    if not still and (eflags & ENV_CURRENT) != 0:
-        e = H_ENV_SIZES
-        k = current_terms(env, int(block[e]), int(block[e + 1]), int(block[e + 2]),
-                          int(block[e + 3]), time, qpos[qa], qpos[qa + 2], -qpos[qa + 1],
-                          vx, vz, -vy)
-        vx -= k[0]  # from here on: velocity relative to the water
-        vy += k[2]
-        vz -= k[1]
-        pwx, pwy, pwz = k[3], -k[5], k[4]
-        mwx, mwy, mwz = k[6], -k[8], k[7]
-        ax = r00 * pwx + r10 * pwy + r20 * pwz
-        ay = r01 * pwx + r11 * pwy + r21 * pwz
-        az = r02 * pwx + r12 * pwy + r22 * pwz
-        mx = r00 * mwx + r10 * mwy + r20 * mwz
-        my = r01 * mwx + r11 * mwy + r21 * mwz
-        mz = r02 * mwx + r12 * mwy + r22 * mwz
-    bx = r00 * vx + r10 * vy + r20 * vz  # body-frame linear velocity R^T v (through the water)
-    by = r01 * vx + r11 * vy + r21 * vz
-    bz = r02 * vx + r12 * vy + r22 * vz
-
-    act_db = int(block[H_ACT_DB])
-    raw_db = act[act_db - 1] if act_db > 0 else ctrl[int(block[H_CTRL_DB])]
-    delta_b = min(max(raw_db, block[H_DB_RANGE]), block[H_DB_RANGE + 1])
-    n = min(max(ctrl[int(block[H_CTRL_N])], block[H_N_RANGE]), block[H_N_RANGE + 1])
-    f0 = H_FIN
-    delta_h = 0.5 * (qpos[int(block[f0])] + qpos[int(block[f0 + 1])])
-    delta_v = 0.5 * (qpos[int(block[f0 + 2])] + qpos[int(block[f0 + 3])])
-    delta_r = qpos[int(block[H_ROLL])]
-
-    # paper frame: (u, v, w) = (bx, bz, -by), (p, q, r) = (wx, wz, -wy); up = R^T e_z
-    viscous, propeller = (flags & VISCOUS) != 0, (flags & PROPELLER) != 0
-    hydrostatic = (flags & HYDROSTATIC) != 0
-    if still:  # ocean_wrench in water with its flags 0 is hydro_wrench; c[YAW_SIGN] = 1
-        X, Y, Z, K, Mm, N = hydro_wrench(bx, bz, -by, wx, wz, -wy, r20, r22, -r21, delta_b, n,
-                                         delta_h, delta_v, delta_r, block[H_BUOYANCY], c,
-                                         viscous, propeller, hydrostatic, False)
-        scale = 1.0
-    else:
-        e = H_ENV_SIZES
-        X, Y, Z, K, Mm, N, scale = ocean_wrench(
-            bx, bz, -by, wx, wz, -wy, r20, r22, -r21, qpos[qa + 2], mx, mz, -my, delta_b, n,
-            delta_h, delta_v, delta_r, block[H_BUOYANCY], c, env,
-            (int(block[e]), int(block[e + 1]), int(block[e + 2]), int(block[e + 3]),
-             int(block[e + 4])),
-            viscous, propeller, hydrostatic)
-    fx, fy, fz = X, -Z, Y  # MuJoCo body frame
-    tx, ty, tz = K, -N, Mm
-    if (flags & ADDED_MASS) != 0:
-        A = _offset(block, H_MA)
-        if not still and scale != 1.0:  # the water's density, the hull's submerged share
-            As = _scratch36c()
-            for k in range(36):
-                As[k] = A[k] * scale
-            A = As
-        # c = (-omega x v_body, 0) with the velocity through the water; force -T^T M_A c,
-        # and M_A times the current's change along the path, a (the relative-velocity form)
-        c0 = -(wy * bz - wz * by) - ax
-        c1 = -(wz * bx - wx * bz) - ay
-        c2 = -(wx * by - wy * bx) - az
-        extra = _scratch6()  # added to M_A's diagonal (MuJoCo body axes)
-        if damping_dt > 0.0:
-            _implicit_damping(extra, damping_dt * scale, bx, by, bz, c)
+        # paper frame: (u, v, w) = (bx, bz, -by), (p, q, r) = (wx, wz, -wy); up = R^T e_z
+        viscous, propeller = (flags & VISCOUS) != 0, (flags & PROPELLER) != 0
+        hydrostatic = (flags & HYDROSTATIC) != 0
+        if still:  # ocean_wrench in water with its flags 0 is hydro_wrench; c[YAW_SIGN] = 1
+            X, Y, Z, K, Mm, N = hydro_wrench(bx, bz, -by, wx, wz, -wy, r20, r22, -r21, delta_b, n,
+                                             delta_h, delta_v, delta_r, block[H_BUOYANCY], c,
+                                             viscous, propeller, hydrostatic, False)
+            scale = 1.0
         else:
-            for k in range(6):
-                extra[k] = 0.0
-        # the same correction for the damping in M: it acts on the change of the body
-        # velocity, not on that of the world-frame velocity (which turns with the hull)
-        fx -= A[0] * c0 + A[1] * c1 + A[2] * c2 + extra[0] * c0
-        fy -= A[6] * c0 + A[7] * c1 + A[8] * c2 + extra[1] * c1
-        fz -= A[12] * c0 + A[13] * c1 + A[14] * c2 + extra[2] * c2
-        tx -= A[18] * c0 + A[19] * c1 + A[20] * c2
-        ty -= A[24] * c0 + A[25] * c1 + A[26] * c2
-        tz -= A[30] * c0 + A[31] * c1 + A[32] * c2
-        if not still and (flags & MUNK) != 0:
-            m0, m1, m2, m3, m4, m5 = _munk(A, bx, by, bz, wx, wy, wz)
-            fx -= m0
-            fy -= m1
-            fz -= m2
-            tx -= m3
-            ty -= m4
-            tz -= m5
-        refactor = _augment_mass_matrix(block, A, extra, r00, r01, r02, r10, r11, r12, r20,
-                                        r21, r22, M, qld, qld_diag_inv, userdata, still)
-    qfrc[da] += r00 * fx + r01 * fy + r02 * fz
-    qfrc[da + 1] += r10 * fx + r11 * fy + r12 * fz
-    qfrc[da + 2] += r20 * fx + r21 * fy + r22 * fz
-    qfrc[da + 3] += tx
-    qfrc[da + 4] += ty
-    qfrc[da + 5] += tz
-    return refactor
+            e = H_ENV_SIZES
+            X, Y, Z, K, Mm, N, scale = _ocean_wrench_called(
+                bx, bz, -by, wx, wz, -wy, r20, r22, -r21, qpos[qa + 2], mx, mz, -my, delta_b, n,
+                delta_h, delta_v, delta_r, block[H_BUOYANCY], c, env,
+                (int(block[e]), int(block[e + 1]), int(block[e + 2]), int(block[e + 3]),
+                 int(block[e + 4])),
+                viscous, propeller, hydrostatic)
+        fx, fy, fz = X, -Z, Y  # MuJoCo body frame
+        tx, ty, tz = K, -N, Mm
+        if (flags & ADDED_MASS) != 0:
+            A = _offset(block, H_MA)
+            if general and scale != 1.0:  # the water's density, the hull's submerged share
+                As = _scratch36c()
+                for k in range(36):
+                    As[k] = A[k] * scale
+                A = As
+            # c = (-omega x v_body, 0) with the velocity through the water; force -T^T M_A c,
+            # and M_A times the current's change along the path, a (the relative-velocity form)
+            c0 = -(wy * bz - wz * by) - ax
+            c1 = -(wz * bx - wx * bz) - ay
+            c2 = -(wx * by - wy * bx) - az
+            extra = _scratch6()  # added to M_A's diagonal (MuJoCo body axes)
+            if damping_dt > 0.0:
+                _implicit_damping(extra, damping_dt * scale, bx, by, bz, c)
+            else:
+                for k in range(6):
+                    extra[k] = 0.0
+            # the same correction for the damping in M: it acts on the change of the body
+            # velocity, not on that of the world-frame velocity (which turns with the hull)
+            fx -= A[0] * c0 + A[1] * c1 + A[2] * c2 + extra[0] * c0
+            fy -= A[6] * c0 + A[7] * c1 + A[8] * c2 + extra[1] * c1
+            fz -= A[12] * c0 + A[13] * c1 + A[14] * c2 + extra[2] * c2
+            tx -= A[18] * c0 + A[19] * c1 + A[20] * c2
+            ty -= A[24] * c0 + A[25] * c1 + A[26] * c2
+            tz -= A[30] * c0 + A[31] * c1 + A[32] * c2
+            if general and (flags & MUNK) != 0:
+                m0, m1, m2, m3, m4, m5 = _munk(A, bx, by, bz, wx, wy, wz)
+                fx -= m0
+                fy -= m1
+                fz -= m2
+                tx -= m3
+                ty -= m4
+                tz -= m5
+            refactor = _augment_mass_matrix(block, A, extra, r00, r01, r02, r10, r11, r12, r20,
+                                            r21, r22, M, qld, qld_diag_inv, userdata, still)
+        qfrc[da] += r00 * fx + r01 * fy + r02 * fz
+        qfrc[da + 1] += r10 * fx + r11 * fy + r12 * fz
+        qfrc[da + 2] += r20 * fx + r21 * fy + r22 * fz
+        qfrc[da + 3] += tx
+        qfrc[da + 4] += ty
+        qfrc[da + 5] += tz
+        return refactor
+
+    return _apply
+
+
+_apply_still = _applier(True)
+_apply_any = _applier(False)
 
 
 # the branches the paper's model does not take are functions of their own (not inlined):
