@@ -59,6 +59,38 @@ def test_chunks_and_a_kept_pool_change_no_bit():
             assert np.array_equal(pool.run(controls=HELIX, duration=20.0, sample=0.2), ref)
 
 
+def test_the_groups_cover_every_member_once_longest_first():
+    """Guided groups: consecutive members, each group 1 / (GUIDED x threads) of those left, so
+    the sizes never grow and the last groups are single members; one thread takes one group."""
+    from petrel_mj.engine.batch import GUIDED, _groups
+    assert [g.tolist() for g in _groups(5, 1)] == [[0, 1, 2, 3, 4]]
+    for batch in (1, 2, 3, 7, 64, 1000):
+        for threads in (2, 3, 8):
+            groups = list(_groups(batch, threads))
+            assert np.array_equal(np.concatenate(groups), np.arange(batch))
+            sizes = [len(g) for g in groups]
+            assert sizes == sorted(sizes, reverse=True) and sizes[-1] == 1
+            left = batch
+            for size in sizes:
+                assert size == max(1, math.ceil(left / (GUIDED * threads)))
+                left -= size
+    assert [len(g) for g in _groups(64, 2)][:4] == [16, 12, 9, 7]
+
+
+def test_a_kept_pool_reuses_its_buffers_for_batches_of_any_size():
+    """The threads' buffers outlive a run: a larger batch, then a smaller one with other
+    controls, then a larger one again, each equal to its members run alone."""
+    batches = [[HELIX, DIVE, THRUST, HELIX, DIVE], [THRUST], [DIVE, HELIX, THRUST]]
+    alone = {k: petrel_mj.rollout(controls=c, duration=30.0, sample=1.0, threads=1)[0]
+             for k, c in (("h", HELIX), ("d", DIVE), ("t", THRUST))}
+    key = {id(HELIX): "h", id(DIVE): "d", id(THRUST): "t"}
+    with BatchRollout(2) as pool:
+        for controls in batches:
+            rows = pool.run(controls=controls, duration=30.0, sample=1.0)
+            for k, c in enumerate(controls):
+                assert np.array_equal(rows[k], alone[key[id(c)]]), (controls, k)
+
+
 def test_control_sequences_equal_simulation_with_set_controls():
     """Value k of a sequence is held from sample k to sample k + 1."""
     nsamples, sample = 40, 0.5

@@ -27,10 +27,14 @@ name to a number (held for the whole run) or to a sequence of one value per samp
 (value k is held from sample k to sample k + 1), or an array (..., 6) in CONTROL_NAMES order.
 The internal masses and fins start at the first controls, as ``Simulation.reset`` puts them.
 
-How it runs. The members are cut into groups (four per thread) that the ``threads`` threads
-take as they come free; each thread steps its groups with its own ``mujoco.rollout.Rollout``
-(no threads of its own: it steps in the thread that calls it, the GIL released) and its own
-MjData, so no thread waits for another at a chunk's end. A group's run is cut into chunks of
+How it runs. The members are cut into groups of consecutive members that the ``threads``
+threads take as they come free, longest first: each group takes 1 / (:data:`GUIDED` x threads)
+of the members not yet taken, so the last groups are single members and the threads finish
+within about one member's run of each other, even when one CPU runs slower than the other (as
+the vCPUs of a shared machine do) or members stop early. Each thread steps its groups with its
+own ``mujoco.rollout.Rollout`` (no threads of its own: it steps in the thread that calls it,
+the GIL released), its own MjData and its own buffers, so no thread waits for another at a
+chunk's end. A group's run is cut into chunks of
 whole steps that bound the state buffers (``chunk_bytes`` for all threads together); each
 chunk is one ``Rollout.rollout`` call over the group's members still running, from the state
 where the last chunk ended, plus one probe step. Before each chunk every distinct model's
@@ -80,9 +84,10 @@ _KIND = mujoco.mjtState.mjSTATE_FULLPHYSICS  # what mujoco.rollout records and s
 _CTRL = int(mujoco.mjtState.mjSTATE_CTRL)
 #: bytes of state a chunk may record (all members together); a chunk has at least one step
 CHUNK_BYTES = 32 * 2**20
-#: groups of members per thread, handed out as threads come free (4, 8, 16 and 32 measured
-#: alike)
-GROUPS_PER_THREAD = 4
+#: guided scheduling of the groups: each takes 1 / (GUIDED * threads) of the members not yet
+#: taken (at least one), so the long groups go first and single members last, and the threads
+#: finish together however their speeds vary
+GUIDED = 2
 #: keys of a member's initial state, as :meth:`Simulation.reset` takes them
 INITIAL_KEYS = ("u0", "position", "angles", "nu")
 _NCOL = len(STATE_COLUMNS)
@@ -269,6 +274,17 @@ def _buffer(buffers: dict, name: str, shape: tuple) -> np.ndarray:
     return buffers[name][:size].reshape(shape)
 
 
+def _groups(batch: int, threads: int):
+    """Members 0 .. batch - 1 as groups of consecutive members: one group on one thread, else
+    guided (:data:`GUIDED`)."""
+    start = 0
+    while start < batch:
+        left = batch - start
+        size = left if threads == 1 else max(1, -(-left // (GUIDED * threads)))
+        yield np.arange(start, start + size)
+        start += size
+
+
 def _paper_rows(states: np.ndarray, nq: int, qa: int, da: int) -> np.ndarray:
     """Full physics states (..., nstate) -> rows (..., 13) of STATE_COLUMNS, psi not unwrapped."""
     pos, ang, nu = frames.mujoco_free_to_paper(states[..., 1 + qa:1 + qa + 7],
@@ -312,6 +328,9 @@ class BatchRollout:
         # GIL is released while it steps): no barrier across threads at each chunk
         self._pools = [mj_rollout.Rollout(nthread=0) for _ in range(self.threads)]
         self._datas: dict[tuple, list] = {}  # model signature -> one MjData per thread
+        # each thread's state buffers, kept from chunk to chunk and run to run (no page faults
+        # after the first); bounded by chunk_bytes
+        self._buffers: list[dict] = [{} for _ in range(self.threads)]
         self._lock = threading.Lock()  # one run at a time: the threads' MjData are shared
 
     def __enter__(self):
@@ -327,6 +346,7 @@ class BatchRollout:
             pool.close()
         self._pools = []
         self._datas.clear()
+        self._buffers = []
 
     def vehicles(self, vehicles=None, *, timestep: float = DEFAULT_TIMESTEP,
                  integrator: str = DEFAULT_INTEGRATOR, flags=None,
@@ -434,10 +454,10 @@ class BatchRollout:
                    max(1, self.chunk_bytes // self.threads))
         run.rows[:, 0] = _paper_rows(starts, m0.nq, first.index.hull_qpos, first.index.hull_dof)
         datas = self._datas_for(first)
-        # groups of members, handed to the threads as they come free (balance when members
-        # stop early); each thread steps its groups with its own Rollout and MjData
-        groups = iter(np.array_split(np.arange(batch),
-                                     min(batch, GROUPS_PER_THREAD * self.threads)))
+        # groups of members, handed to the threads as they come free, longest first (balance
+        # when a thread is slowed or members stop early); each thread steps its groups with its
+        # own Rollout, MjData and buffers
+        groups = _groups(batch, self.threads)
         lock, errors, reports = threading.Lock(), [], queue.SimpleQueue()
 
         def report(seconds) -> None:
@@ -451,7 +471,7 @@ class BatchRollout:
                         group = next(groups, None)
                     if group is None:
                         return
-                    run.group(group, self._pools[t], datas[t], put, errors)
+                    run.group(group, self._pools[t], datas[t], self._buffers[t], put, errors)
             except BaseException as exc:  # noqa: BLE001 - raised in the calling thread
                 errors.append(exc)
             finally:
@@ -499,9 +519,10 @@ class _Run:
         self.failures: dict[int, str] = {}
         self.share = 1.0 / len(members)  # of the run's seconds, per member
 
-    def group(self, alive: np.ndarray, pool, data: mujoco.MjData, report, errors: list) -> None:
+    def group(self, alive: np.ndarray, pool, data: mujoco.MjData, buffers: dict, report,
+              errors: list) -> None:
         """Step members ``alive`` to the end in chunks, with ``pool`` (a Rollout of no threads
-        of its own) and ``data``, in this thread."""
+        of its own), ``data`` and the storage ``buffers``, in this thread."""
         members, ctrls, nper, nsamples, dt = (self.members, self.ctrls, self.nper, self.nsamples,
                                               self.dt)
         first = members[alive[0]]
@@ -513,9 +534,9 @@ class _Run:
         sequences = np.array([len(ctrls[b]) > 1 for b in alive])
         constant = np.array([ctrls[b][0] for b in alive])
         done = 0  # steps taken by every live member
-        # buffers of the first (largest) chunk, reused: no page faults after it; the controls
-        # are rewritten only when they change (members stopped, sequences, a shorter chunk)
-        buffers, filled = {}, None
+        # the buffers are reused: the controls are rewritten only when they change (members
+        # stopped, sequences, a shorter chunk)
+        filled = None
         while done < total and alive.size and not errors:
             na = alive.size
             n = min(total - done, max(1, self.chunk_bytes // (na * (nstate + nu + nsens) * 8) - 1))
