@@ -23,9 +23,13 @@ Measures:
   distance between the two hull positions over the run, as a share of the path length
   (the reference at rtol 1e-9, tighter than 1e-8);
 * ``rollout_steps_per_s_1thread``, ``rollout_steps_per_s_2threads``: the batched
-  ``petrel_mj.rollout`` (scripts/bench_rollout.py), and ``rollout_bare_steps_per_s_1thread``,
-  ``rollout_bare_steps_per_s_2threads``: plain ``mujoco.rollout`` of the same batch, the
-  same rounds (the machine's own scaling at that moment);
+  ``petrel_mj.rollout`` (scripts/bench_rollout.py), medians of 9 rounds, each round one
+  and two threads back to back (the order alternating); ``rollout_scaling_2threads``: the
+  median of the rounds' ratios (2 threads / 1), which a slow spell of the machine moves less
+  than a ratio of the medians; ``rollout_bare_steps_per_s_1thread``,
+  ``rollout_bare_steps_per_s_2threads``, ``rollout_bare_scaling_2threads``: the same for
+  plain ``mujoco.rollout`` of the same batch in the same rounds (the machine's own scaling
+  at that moment);
 * ``render_fps_decorated_640x480``, ``render_fps_default_640x480``: offscreen rendering
   of the chase camera with the project's underwater scene and with MuJoCo's default
   scene, and ``video_fps_end_to_end``: frames per second of ``petrel-mj video
@@ -194,8 +198,7 @@ def main():
     args = parser.parse_args()
     say = (lambda *a, **k: None) if args.json else print
 
-    from bench_rollout import (bare_rollout_steps_per_s, rollout_steps_per_s,
-                               study_sim_designs_per_min)
+    from bench_rollout import rollout_rounds, study_sim_designs_per_min
     from bench_video import render_fps_interleaved, video_fps_end_to_end
 
     machine = {"mujoco": mujoco.__version__, "numpy": np.__version__,
@@ -226,16 +229,18 @@ def main():
         f"({h['speedup']:.1f}x, the median of the pairs' ratios), position error "
         f"{100 * h['error']:.4f} % of the path")
 
-    # interleaved rounds, medians; plain mujoco.rollout of the same batch beside them: what
-    # the machine gives one and two threads of MuJoCo at this moment
-    rounds = [(rollout_steps_per_s(1), rollout_steps_per_s(2), bare_rollout_steps_per_s(1),
-               bare_rollout_steps_per_s(2)) for _ in range(3 if args.quick else 7)]
-    one, two, bare_one, bare_two = (statistics.median(r[k] for r in rounds) for k in range(4))
-    out.update(rollout_steps_per_s_1thread=one, rollout_steps_per_s_2threads=two,
-               rollout_bare_steps_per_s_1thread=bare_one,
-               rollout_bare_steps_per_s_2threads=bare_two)
-    say(f"\nbatched rollout: {one:,.0f} steps/s on 1 thread, {two:,.0f} on 2 ({two / one:.2f}x); "
-        f"plain mujoco.rollout {bare_one:,.0f} and {bare_two:,.0f} ({bare_two / bare_one:.2f}x)")
+    # rounds of 1 and 2 threads back to back, the order alternating, and plain mujoco.rollout
+    # of the same batch the same way (what the machine gives one and two threads of MuJoCo at
+    # this moment): medians of steps/s, and the scaling as the median of the rounds' ratios
+    r = rollout_rounds(3 if args.quick else 9)
+    out.update(rollout_steps_per_s_1thread=r["1"], rollout_steps_per_s_2threads=r["2"],
+               rollout_scaling_2threads=r["scaling"],
+               rollout_bare_steps_per_s_1thread=r["bare 1"],
+               rollout_bare_steps_per_s_2threads=r["bare 2"],
+               rollout_bare_scaling_2threads=r["bare scaling"])
+    say(f"\nbatched rollout: {r['1']:,.0f} steps/s on 1 thread, {r['2']:,.0f} on 2 "
+        f"({r['scaling']:.2f}x, the median of the rounds' ratios); plain mujoco.rollout "
+        f"{r['bare 1']:,.0f} and {r['bare 2']:,.0f} ({r['bare scaling']:.2f}x)")
 
     rendered = render_fps_interleaved(repeats=3)  # the two scenes frame by frame alternately
     decorated, default = rendered["decorated"], rendered["plain"]

@@ -10,8 +10,9 @@ each with its own controls. ``bare_rollout_steps_per_s(threads)`` times plain
 ``mujoco.rollout`` on the same batch (no project code: the machine's own ceiling for the
 threads at this moment). ``study_sim_designs_per_min()`` runs a study of 600 s glides from
 rest with their steady-state metrics (``simulate`` scenarios) end to end on 2 workers.
-The main program interleaves the timings (rounds of 1 thread, 2 threads, bare 1, bare 2), so
-the load of a shared machine hits all alike, and prints medians and ratios.
+The main program interleaves the timings (:func:`rollout_rounds`: rounds of 1 and 2 threads
+back to back, then bare 1 and 2, the order alternating), so the load of a shared machine hits
+all alike, and prints medians and the median of the rounds' ratios.
 """
 from __future__ import annotations
 
@@ -87,6 +88,33 @@ def bare_rollout_steps_per_s(threads: int, *, members: int = MEMBERS,
         t0 = time.perf_counter()
         pool.rollout([model] * members, datas, x0, ctrl)
         return members * nstep / (time.perf_counter() - t0)
+
+
+def rollout_rounds(rounds: int, *, members: int = MEMBERS, seconds: float = SECONDS,
+                   between=None) -> dict:
+    """``rounds`` rounds of the batch: petrel_mj.rollout on 1 and 2 threads back to back, then
+    plain mujoco.rollout the same way, the order of 1 and 2 alternating from round to round.
+    Returns the medians of steps/s ("1", "2", "bare 1", "bare 2"), the medians of the rounds'
+    ratios 2 / 1 ("scaling", "bare scaling": the two runs of a ratio lie a second apart, so
+    a slow spell of a shared machine moves them less than a ratio of medians), each round's
+    values ("rounds") and steps per CPU second of this process ("cpu 1", "cpu 2", medians).
+    ``between``: called before each round (e.g. to wait for an idle machine)."""
+    per = {k: [] for k in ("1", "2", "bare 1", "bare 2", "cpu 1", "cpu 2")}
+    for k in range(rounds):
+        if between is not None:
+            between()
+        order = (1, 2) if k % 2 == 0 else (2, 1)
+        for n in order:
+            wall, used, steps = _rollout_timed(n, members, seconds)
+            per[str(n)].append(steps / wall)
+            per[f"cpu {n}"].append(steps / used)
+        for n in order:
+            per[f"bare {n}"].append(bare_rollout_steps_per_s(n, members=members, seconds=seconds))
+    out = {k: statistics.median(v) for k, v in per.items()}
+    out["scaling"] = statistics.median(a / b for a, b in zip(per["2"], per["1"]))
+    out["bare scaling"] = statistics.median(a / b for a, b in zip(per["bare 2"], per["bare 1"]))
+    out["rounds"] = per
+    return out
 
 
 # --------------------------------------------------------------------------- the study
@@ -191,35 +219,28 @@ def main(argv=None) -> int:
           f"load {os.getloadavg()[0]:.2f}; MuJoCo {mujoco.__version__}")
     kw = {"members": args.members, "seconds": args.seconds}
     rollout_steps_per_s(1, members=4, seconds=2.0)  # compile and warm up
-    t = {k: [] for k in ("1", "2", "bare 1", "bare 2")}
-    cpu = {"1": [], "2": []}  # steps per CPU second of this process
     idle = []
-    for _ in range(args.rounds):
-        if args.quiet:
-            idle.append(wait_quiet(args.quiet, args.patience))
-        for n in ("1", "2"):
-            wall, used, steps = _rollout_timed(int(n), args.members, args.seconds)
-            t[n].append(steps / wall)
-            cpu[n].append(steps / used)
-        t["bare 1"].append(bare_rollout_steps_per_s(1, **kw))
-        t["bare 2"].append(bare_rollout_steps_per_s(2, **kw))
-    med = {k: statistics.median(v) for k, v in t.items()}
+    r = rollout_rounds(args.rounds, members=args.members, seconds=args.seconds,
+                       between=(lambda: idle.append(wait_quiet(args.quiet, args.patience)))
+                       if args.quiet else None)
+    t = r["rounds"]
     rounds = [f"{a / b:.2f}" for a, b in zip(t["2"], t["1"])]
     bare = [f"{a / b:.2f}" for a, b in zip(t["bare 2"], t["bare 1"])]
     print(f"batch of {args.members} runs of {args.seconds:g} s, medians of {args.rounds} "
-          "interleaved rounds")
-    print(f"rollout_steps_per_s_1thread   {med['1']:10.0f}")
-    print(f"rollout_steps_per_s_2threads  {med['2']:10.0f}")
-    print(f"ratio                         {med['2'] / med['1']:10.2f}   (target >= 1.7)")
+          "rounds (1 and 2 threads back to back, the order alternating)")
+    print(f"rollout_steps_per_s_1thread   {r['1']:10.0f}")
+    print(f"rollout_steps_per_s_2threads  {r['2']:10.0f}")
+    print(f"rollout_scaling_2threads      {r['scaling']:10.2f}   (the median of the rounds' "
+          f"ratios; target >= 1.7; ratio of the medians {r['2'] / r['1']:.2f})")
     print(f"  ratio of each round {', '.join(rounds)}; bare mujoco.rollout {', '.join(bare)}")
     if idle:
         print(f"  idle share of the CPUs before each round {', '.join(f'{x:.2f}' for x in idle)}")
-    c1, c2 = statistics.median(cpu["1"]), statistics.median(cpu["2"])
+    c1, c2 = r["cpu 1"], r["cpu 2"]
     print(f"  steps per CPU second 1 / 2 threads {c1:.0f} / {c2:.0f}: the second thread adds "
           f"{100 * (c1 / c2 - 1):+.1f} % CPU work (on 2 idle cores: ratio <= {2 * c2 / c1:.2f})")
-    print(f"bare mujoco.rollout 1 / 2 threads {med['bare 1']:.0f} / {med['bare 2']:.0f}: ratio "
-          f"{med['bare 2'] / med['bare 1']:.2f} (the machine's ceiling now); petrel_mj.rollout "
-          f"is {med['1'] / med['bare 1']:.2f} / {med['2'] / med['bare 2']:.2f} of it")
+    print(f"bare mujoco.rollout 1 / 2 threads {r['bare 1']:.0f} / {r['bare 2']:.0f}: scaling "
+          f"{r['bare scaling']:.2f} (the machine's ceiling now); petrel_mj.rollout is "
+          f"{r['1'] / r['bare 1']:.2f} / {r['2'] / r['bare 2']:.2f} of it")
     if args.study:
         study_sim_designs_per_min(args.designs, timestep=args.timestep, out=print)
     return 0

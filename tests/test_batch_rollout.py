@@ -329,3 +329,26 @@ def test_a_study_runs_its_simulations_batched_with_the_numbers_of_one_run_each(t
     monkeypatch.setattr(backends, "_EVALUATORS", {})
     _single, single_csv = _study_csv(tmp_path, "single", backend="serial")
     assert single_csv == csv
+
+
+def test_the_rollout_benchmark_pairs_its_rounds():
+    """scripts/bench_rollout.py: the scaling is the median of the rounds' ratios, each round
+    one and two threads back to back, the order alternating."""
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).resolve().parent.parent / "scripts" / "bench_rollout.py"
+    spec = importlib.util.spec_from_file_location("bench_rollout", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    calls = []
+    real = bench._rollout_timed
+    bench._rollout_timed = lambda n, *a: calls.append(n) or real(n, *a)
+    r = bench.rollout_rounds(3, members=2, seconds=1.0)
+    assert calls == [1, 2, 2, 1, 1, 2]
+    rounds = r["rounds"]
+    assert all(len(v) == 3 and min(v) > 0 for v in rounds.values())
+    ratios = sorted(a / b for a, b in zip(rounds["2"], rounds["1"]))
+    assert r["scaling"] == ratios[1] and r["1"] == sorted(rounds["1"])[1]
+    assert r["bare scaling"] == sorted(a / b for a, b in zip(rounds["bare 2"],
+                                                             rounds["bare 1"]))[1]
+
