@@ -34,10 +34,10 @@ within about one member's run of each other, even when one CPU runs slower than 
 the vCPUs of a shared machine do) or members stop early. Each thread steps its groups with its
 own ``mujoco.rollout.Rollout`` (no threads of its own: it steps in the thread that calls it,
 the GIL released), its own MjData and its own buffers, so no thread waits for another at a
-chunk's end. A group's run is cut into chunks of
-whole steps that bound the state buffers (``chunk_bytes`` for all threads together); each
-chunk is one ``Rollout.rollout`` call over the group's members still running, from the state
-where the last chunk ended, plus one probe step. Before each chunk every distinct model's
+chunk's end. A group's run is cut into chunks of whole steps that bound the state buffers
+(``chunk_bytes`` for all threads together); each chunk is one ``Rollout.rollout`` call over
+the group's members still running, from the state where the last chunk ended, plus one
+probe step. Before each chunk every distinct model's
 block passes :meth:`hook.BlockGuard.before_step <petrel_mj.engine.hook.BlockGuard.before_step>`
 (the hook must be ``mjcb_passive``: else :class:`~petrel_mj.errors.HookError`); after it the
 hook's application count in the thread's MjData (:func:`~petrel_mj.engine.hook.applied_count`)
