@@ -108,6 +108,7 @@ def train(task: str, algo: str, steps: int, output: Path, *, seed: int = 0,
           episode_seconds: float | None = None, progress: bool = False) -> dict:
     import stable_baselines3 as sb3
     from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.logger import Logger
 
     from petrel_mj.atomic import atomic_path, write_text
 
@@ -118,6 +119,9 @@ def train(task: str, algo: str, steps: int, output: Path, *, seed: int = 0,
     kwargs = {"n_steps": min(2048, max(64, eval_every)), "batch_size": 64} if algo == "ppo" else {}
     model = cls("MlpPolicy", make_env(task, episode_seconds, seed), seed=seed, verbose=0,
                 device="cpu", **kwargs)
+    # a logger with no outputs: SB3's default one makes an empty SB3-<date> folder in the
+    # temporary directory at every learn(); what this run reports goes to ``output``
+    model.set_logger(Logger(None, []))
     curve = []
     t0 = time.perf_counter()
     evaluating = [0.0]

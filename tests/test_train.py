@@ -11,10 +11,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 import train  # noqa: E402
 
 
-def test_train_writes_its_curve_summary_and_model(tmp_path):
+def test_train_writes_its_curve_summary_and_model(tmp_path, monkeypatch):
+    import tempfile
+
     import stable_baselines3 as sb3
 
     out = tmp_path / "run"
+    scratch = tmp_path / "temp"  # the temporary directory SB3's default logger would use
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
     assert train.main(["pitch_step", "--algo", "ppo", "--steps", "256", "--eval-every", "128",
                        "--eval-episodes", "1", "--episode-seconds", "6", "--output", str(out)]) == 0
     summary = json.loads((out / "summary.json").read_text())
@@ -23,6 +28,7 @@ def test_train_writes_its_curve_summary_and_model(tmp_path):
     assert all(0.0 <= c["score"] <= 1.0 for c in summary["curve"])
     assert 0.0 <= summary["baseline_score"] <= 1.0 and summary["wall_s"] > 0
     assert (out / "learning_curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not list(scratch.glob("SB3-*"))  # no logger folder left in the temporary directory
     model = sb3.PPO.load(out / "model.zip", device="cpu")
     # the saved policy scores what the summary says on the same seeds
     score = train.policy_score(model, "pitch_step", 6.0, summary["eval_seeds"])
