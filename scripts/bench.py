@@ -53,6 +53,7 @@ import sys
 import time
 from pathlib import Path
 
+import petrel_mj  # noqa: F401, I001 - sets MUJOCO_GL=egl before mujoco is imported
 import mujoco
 import numpy as np
 
