@@ -23,13 +23,13 @@ Measures:
   distance between the two hull positions over the run, as a share of the path length
   (the reference at rtol 1e-9, tighter than 1e-8);
 * ``rollout_steps_per_s_1thread``, ``rollout_steps_per_s_2threads``: the batched
-  ``petrel_mj.rollout`` (scripts/bench_rollout.py), medians of 9 rounds, each round one
+  ``petrel_mj.rollout`` (scripts/bench_rollout.py), medians of 15 rounds, each round one
   and two threads back to back (the order alternating); ``rollout_scaling_2threads``: the
   median of the rounds' ratios (2 threads / 1), which a slow spell of the machine moves less
   than a ratio of the medians; ``rollout_bare_steps_per_s_1thread``,
   ``rollout_bare_steps_per_s_2threads``, ``rollout_bare_scaling_2threads``: the same for
   plain ``mujoco.rollout`` of the same batch in the same rounds (the machine's own scaling
-  at that moment);
+  at that moment); ``rollout_rounds_steps_per_s``: every round's four rates;
 * ``render_fps_decorated_640x480``, ``render_fps_default_640x480``: offscreen rendering
   of the chase camera with the project's underwater scene and with MuJoCo's default
   scene, and ``video_fps_end_to_end``: frames per second of ``petrel-mj video
@@ -233,12 +233,14 @@ def main():
     # rounds of 1 and 2 threads back to back, the order alternating, and plain mujoco.rollout
     # of the same batch the same way (what the machine gives one and two threads of MuJoCo at
     # this moment): medians of steps/s, and the scaling as the median of the rounds' ratios
-    r = rollout_rounds(3 if args.quick else 9)
+    r = rollout_rounds(3 if args.quick else 15)
     out.update(rollout_steps_per_s_1thread=r["1"], rollout_steps_per_s_2threads=r["2"],
                rollout_scaling_2threads=r["scaling"],
                rollout_bare_steps_per_s_1thread=r["bare 1"],
                rollout_bare_steps_per_s_2threads=r["bare 2"],
-               rollout_bare_scaling_2threads=r["bare scaling"])
+               rollout_bare_scaling_2threads=r["bare scaling"],
+               rollout_rounds_steps_per_s={k: r["rounds"][k]
+                                           for k in ("1", "2", "bare 1", "bare 2")})
     say(f"\nbatched rollout: {r['1']:,.0f} steps/s on 1 thread, {r['2']:,.0f} on 2 "
         f"({r['scaling']:.2f}x, the median of the rounds' ratios); plain mujoco.rollout "
         f"{r['bare 1']:,.0f} and {r['bare 2']:,.0f} ({r['bare scaling']:.2f}x)")
