@@ -217,7 +217,6 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
           f"load {os.getloadavg()[0]:.2f}; MuJoCo {mujoco.__version__}")
-    kw = {"members": args.members, "seconds": args.seconds}
     rollout_steps_per_s(1, members=4, seconds=2.0)  # compile and warm up
     idle = []
     r = rollout_rounds(args.rounds, members=args.members, seconds=args.seconds,
