@@ -1,8 +1,16 @@
 """The Ray backend on a real cluster, started the documented way: `ray start --head` and a
 second node process joining it on this machine, `petrel-mj study ... --backend ray
 --address HOST:PORT`, and one Ray worker killed mid-study: the study completes with the
-rows a serial run gives."""
+rows a serial run gives.
+
+Ray 2.61 and later enable token authentication by default, so the cluster is started the
+way Ray documents for that case: RAY_AUTH_MODE=token and one RAY_AUTH_TOKEN in the
+environment of every node and every client (here a fresh random token, so nothing is
+written to ~/.ray). The test's own cluster is told apart from any other Ray on this
+machine by its RAY_TMPDIR, which every process of it inherits: only those processes are
+killed and stopped (never ``ray stop``, which stops every Ray process of the machine)."""
 import os
+import secrets
 import shutil
 import signal
 import socket
@@ -49,32 +57,70 @@ def _ray(*args, env, check=True, timeout=180):
                           check=check)
 
 
+def _cluster_pids(temp, pattern=b""):
+    """Processes whose environment holds RAY_TMPDIR=temp (this test's cluster) and whose
+    command line contains pattern."""
+    marker = b"RAY_TMPDIR=" + os.fsencode(temp)
+    pids = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit() or int(entry) == os.getpid():
+            continue
+        try:
+            with open(f"/proc/{entry}/environ", "rb") as f:
+                environ = f.read().split(b"\0")
+            with open(f"/proc/{entry}/cmdline", "rb") as f:
+                cmdline = f.read().replace(b"\0", b" ")
+        except OSError:  # gone, or another user's
+            continue
+        if marker in environ and pattern in cmdline:
+            pids.append(int(entry))
+    return pids
+
+
+def _stop(temp, timeout=30.0):
+    """SIGTERM, then SIGKILL after timeout, to every process of this test's cluster."""
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        for pid in _cluster_pids(temp):
+            try:
+                os.kill(pid, sig)
+            except ProcessLookupError:
+                pass
+        deadline = time.monotonic() + timeout
+        while _cluster_pids(temp) and time.monotonic() < deadline:
+            time.sleep(0.2)
+
+
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory):
     if not os.path.exists(RAY):
         pytest.skip("the ray command is not installed")
+    if not os.path.isdir("/proc"):
+        pytest.skip("the cluster's processes are found through /proc (Linux)")
     temp = tmp_path_factory.mktemp("ray")
     env = {**os.environ, "RAY_TMPDIR": str(temp), "RAY_USAGE_STATS_ENABLED": "0",
+           "RAY_AUTH_MODE": "token", "RAY_AUTH_TOKEN": secrets.token_hex(32),
            "PYTHONPATH": os.pathsep.join(filter(None, [str(Path(__file__).resolve().parents[1]),
                                                        os.environ.get("PYTHONPATH")]))}
+    env.pop("RAY_AUTH_TOKEN_PATH", None)
     port = _free_port()
     address = f"127.0.0.1:{port}"
     head = _ray("start", "--head", "--node-ip-address=127.0.0.1", f"--port={port}", "--num-cpus=1",
                 "--include-dashboard=false", "--disable-usage-stats", env=env, check=False)
-    if head.returncode != 0:
-        pytest.skip(f"Ray could not start a head node here: {head.stderr.strip()[-300:]}")
     try:
+        # Ray is part of the test extra: a cluster that does not start is a failure, not a skip
+        if head.returncode != 0:
+            pytest.fail(f"Ray could not start a head node here: {head.stderr.strip()[-300:]}")
         node = _ray("start", f"--address={address}", "--node-ip-address=127.0.0.1", "--num-cpus=1",
                     env=env, check=False)
         if node.returncode != 0:
-            pytest.skip(f"a second Ray node could not join: {node.stderr.strip()[-300:]}")
-        yield address, env
+            pytest.fail(f"a second Ray node could not join: {node.stderr.strip()[-300:]}")
+        yield address, env, temp
     finally:
-        _ray("stop", "--force", env=env, check=False)
+        _stop(temp)
 
 
 def test_a_study_survives_a_killed_worker_on_a_two_node_cluster(cluster, tmp_path):
-    address, env = cluster
+    address, env, temp = cluster
     ray_nodes = subprocess.run(
         [sys.executable, "-c", f"import ray; ray.init(address={address!r}, logging_level='ERROR');"
                                "print(sum(1 for n in ray.nodes() if n['Alive']))"],
@@ -93,8 +139,7 @@ def test_a_study_survives_a_killed_worker_on_a_two_node_cluster(cluster, tmp_pat
     killed = None
     deadline = time.time() + 240
     while killed is None and time.time() < deadline and run.poll() is None:
-        ps = subprocess.run(["pgrep", "-f", "ray::evaluate_many"], capture_output=True, text=True)
-        pids = [int(p) for p in ps.stdout.split()]
+        pids = _cluster_pids(temp, b"ray::evaluate_many")
         if pids:
             killed = pids[0]
             os.kill(killed, signal.SIGKILL)
