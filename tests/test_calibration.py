@@ -254,6 +254,76 @@ def test_log_or_file_not_both(tmp_path, capsys):
     assert "not both" in _one_error_line(capsys)
 
 
+def test_a_log_is_read_in_memory_bounded_by_its_floats(tmp_path):
+    """20,000 rows of 13 numbers: the reader's peak allocation stays under twice the file
+    (its floats and their copy), not the text and its fields (about 12 times the file)."""
+    import tracemalloc
+
+    rng = np.random.default_rng(0)
+    n, cols = 20_000, ("eta", "theta", "u", "v", "w", "q")
+    data = np.column_stack([np.arange(n) * 0.5, np.zeros((n, 6)), rng.normal(size=(n, 6))])
+    path = tmp_path / "long.csv"
+    with open(path, "w") as handle:
+        handle.write(",".join(("t",) + CONTROL_NAMES + cols) + "\n")
+        for row in data:
+            handle.write(",".join(repr(float(x)) for x in row) + "\n")
+    size = path.stat().st_size
+    tracemalloc.start()
+    try:
+        log = cal.read_log(path)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 2 * size, (peak, size)
+    np.testing.assert_array_equal(log.t, data[:, 0])
+    np.testing.assert_array_equal(log.values, data[:, [7 + cols.index(c) for c in log.columns]])
+    assert log.lines[0] == 2 and log.lines[-1] == n + 1
+
+
+def test_a_log_past_the_step_budget_is_refused_before_any_run(tmp_path, capsys, monkeypatch):
+    """A log whose fit would take more than MAX_STEPS steps in all is one line naming the
+    log, the first row past the budget and its time; nothing is simulated."""
+    from petrel_mj.engine.sim import MAX_STEPS
+
+    def no_run(*_args, **_kwargs):
+        raise AssertionError("the model ran")
+
+    monkeypatch.setattr(cal, "simulate_log", no_run)
+    log = tmp_path / "month.csv"
+    log.write_text(GOOD.replace("2,0,0,0,0,0,0,0.1", "1e7,0,0,0,0,0,0,0.1") + "1e12,0,0,0,0,0,0,0.1\n")
+    out = tmp_path / "fitted.yaml"
+    code = cli.main(["calibrate", "--log", str(log), "--fit", "coefficients.X0", "--output", str(out)])
+    line = _one_error_line(capsys)
+    assert code == cli.EXIT_USAGE and not out.exists()
+    # the first row past 1e8 / 6 steps of 0.1 s (one parameter: six runs at the least) is line 4
+    assert f"{log}, line 4: t = 1e+07 s is 1e+08 time steps of 0.1 s" in line, line
+    assert "runs the log at least 6 times" in line and "1e+08 steps" in line, line
+    # at the budget exactly it is accepted
+    runs = cal.fit_runs(1)
+    edge = cal.parse_log(GOOD.replace("2,0,0,0,0,0,0,0.1", f"{MAX_STEPS // runs},0,0,0,0,0,0,0.1"))
+    cal.check_log_steps(edge, 1.0, 1)  # one step to t = 1, then MAX_STEPS // runs - 1
+    beyond = cal.parse_log(GOOD.replace("2,0,0,0,0,0,0,0.1", f"{MAX_STEPS // runs + 1},0,0,0,0,0,0,0.1"))
+    with pytest.raises(cal.CalibrationError, match="line 4: t = "):
+        cal.check_log_steps(beyond, 1.0, 1)
+
+
+def test_log_header_is_escaped_and_a_byte_order_mark_accepted(tmp_path, capsys):
+    """A header cell is echoed with its control characters escaped (an ANSI escape cannot
+    clear the terminal); a UTF-8 byte order mark is skipped, as the CTD reader skips it."""
+    bom = tmp_path / "bom.csv"
+    bom.write_bytes(b"\xef\xbb\xbf" + GOOD.encode())
+    log = cal.read_log(bom)
+    assert log.columns == ("u",) and list(log.t) == [0.0, 1.0, 2.0]
+    assert cal.parse_log("\ufeff" + GOOD).columns == ("u",)
+    ansi = tmp_path / "ansi.csv"
+    ansi.write_text(GOOD.replace(",u\n", ",\x1b[2J\x1b[Hu\n", 1))
+    code = cli.main(["calibrate", "--log", str(ansi), "--fit", "coefficients.X0",
+                     "--output", str(tmp_path / "fitted.yaml")])
+    line = _one_error_line(capsys)
+    assert code == cli.EXIT_USAGE and "\x1b" not in line
+    assert "unknown column '\\x1b[2J\\x1b[Hu'" in line, line
+
+
 # ------------------------------------------------------------------------ the pieces
 def test_noise_level_of_white_noise_on_a_smooth_signal():
     rng = np.random.default_rng(3)

@@ -39,6 +39,7 @@ are kept. It is written atomically (:mod:`petrel_mj.atomic`).
 """
 from __future__ import annotations
 
+import array
 import copy
 import csv
 import dataclasses
@@ -61,12 +62,13 @@ from scipy import optimize, stats
 from petrel_mj import yaml_input
 from petrel_mj.atomic import write_text
 from petrel_mj.engine.model import DEFAULT_TIMESTEP
-from petrel_mj.engine.sim import STATE_COLUMNS, Simulation
+from petrel_mj.engine.sim import MAX_STEPS, STATE_COLUMNS, Simulation
 from petrel_mj.errors import ControlError, ParameterError, PetrelError, SimulationDiverged
 from petrel_mj.params import (CONTROL_NAMES, DEFAULT_VEHICLE, START_SURGE_SPEED, VehicleParams,
                               from_dict, load, parameter_paths)
 from petrel_mj.studies import metrics as M
 from petrel_mj.studies import spec as S
+from petrel_mj.yaml_input import quote
 
 STATES = STATE_COLUMNS[1:]  # xi .. r
 ANGLES = ("phi", "theta", "psi")
@@ -263,7 +265,7 @@ class TrialLog:
     controls: np.ndarray  # (n, 6), CONTROL_NAMES order
     columns: tuple  # logged state columns, in STATE_COLUMNS order
     values: np.ndarray  # (n, len(columns))
-    lines: tuple  # the file line of each row
+    lines: np.ndarray  # (n,) the file line of each row
 
     def column(self, name: str) -> np.ndarray:
         return self.values[:, self.columns.index(name)]
@@ -275,42 +277,77 @@ class TrialLog:
 
 #: bytes: a trial log larger than this is refused (about 2 million rows of 13 columns)
 MAX_LOG_BYTES = 256 << 20
+#: bytes: the longest line of a trial log (a row of 19 numbers is a few hundred)
+MAX_LOG_LINE = 4096
+_BOM = "\ufeff"
 
 
 def read_log(path) -> TrialLog:
-    """Read and check a trial log; every problem is one :class:`CalibrationError` line."""
+    """Read and check a trial log; every problem is one :class:`CalibrationError` line.
+
+    The file is read a line at a time and each row goes straight into an array of floats,
+    so the memory held is the log's floats (8 bytes a cell) and their copy in the
+    :class:`TrialLog`, never the file's text and its fields at once. A UTF-8 byte order mark is skipped, as the CTD
+    reader of :mod:`petrel_mj.ocean_data` skips it.
+    """
     path = Path(path)
     try:
         if not path.is_file():
             raise CalibrationError(f"{path}: cannot read log: not a regular file")
         if path.stat().st_size > MAX_LOG_BYTES:
             raise CalibrationError(f"{path}: log is larger than {MAX_LOG_BYTES >> 20} MiB")
-        text = path.read_text(encoding="utf-8")
+        with open(path, "rb") as handle:
+            return _parse_lines(_decoded_lines(handle, str(path)), str(path))
     except OSError as exc:
         raise CalibrationError(f"{path}: cannot read log: {exc.strerror or exc}") from None
-    except UnicodeDecodeError as exc:
-        raise CalibrationError(f"{path}: not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
-    return parse_log(text, str(path))
+
+
+def _decoded_lines(handle, source: str):
+    """The lines of a binary file as text (UTF-8; a byte order mark at the start dropped),
+    each at most :data:`MAX_LOG_LINE` bytes before its line break."""
+    offset, number = 0, 0
+    while True:
+        raw = handle.readline(MAX_LOG_LINE + 2)  # room for the line's own CR LF
+        if not raw:
+            return
+        number += 1
+        if len(raw.rstrip(b"\r\n")) > MAX_LOG_LINE:
+            raise CalibrationError(f"{source}, line {number}: longer than {MAX_LOG_LINE} bytes "
+                                   "(a row of a log is t, six controls and at most twelve state "
+                                   "columns)")
+        try:
+            text = raw.decode("utf-8-sig" if number == 1 else "utf-8")
+        except UnicodeDecodeError as exc:
+            raise CalibrationError(f"{source}: not a UTF-8 text file ({exc.reason} at byte "
+                                   f"{offset + exc.start}, line {number})") from None
+        offset += len(raw)
+        yield text
 
 
 def parse_log(text: str, source: str = "<log>") -> TrialLog:
     """:func:`read_log` on the text of a log."""
-    records = []
-    for number, fields in enumerate(csv.reader(io.StringIO(text)), 1):
+    return _parse_lines(io.StringIO(text.removeprefix(_BOM), newline=""), source)
+
+
+def _parse_lines(lines, source: str) -> TrialLog:
+    """A :class:`TrialLog` from an iterable of the log's lines (see :func:`read_log`)."""
+    reader = csv.reader(lines)
+    header = line0 = None
+    for fields in reader:
         if not fields or all(not f.strip() for f in fields) or fields[0].lstrip().startswith("#"):
             continue
-        records.append((number, [f.strip() for f in fields]))
-    if not records:
+        line0, header = reader.line_num, [f.strip() for f in fields]
+        break
+    if header is None:
         raise CalibrationError(f"{source}: empty log (expected a header line t,dB,dlp,... and rows)")
-    line0, header = records[0]
     known = ("t",) + CONTROL_NAMES + STATES
     for i, name in enumerate(header):
         if not name:
             raise CalibrationError(f"{source}, line {line0}: column {i + 1} has no name")
         if name not in known:
-            raise CalibrationError(f"{source}, line {line0}: unknown column '{name}' (a log has t, "
-                                   f"the controls {', '.join(CONTROL_NAMES)} and state columns "
-                                   f"{', '.join(STATES)}){_suggest(name, known)}")
+            raise CalibrationError(f"{source}, line {line0}: unknown column {quote(name)} (a log "
+                                   f"has t, the controls {', '.join(CONTROL_NAMES)} and state "
+                                   f"columns {', '.join(STATES)}){_suggest(name, known)}")
         if header.index(name) != i:
             raise CalibrationError(f"{source}, line {line0}: column '{name}' appears twice")
     if "t" not in header:
@@ -323,31 +360,37 @@ def parse_log(text: str, source: str = "<log>") -> TrialLog:
     if not columns:
         raise CalibrationError(f"{source}, line {line0}: no state column to fit to (any of "
                                f"{', '.join(STATES)})")
-    rows = records[1:]
-    if len(rows) < 2:
-        raise CalibrationError(f"{source}: {len(rows)} data row(s); a log needs at least two "
-                               "(the first is the initial state)")
-    data = np.empty((len(rows), len(header)))
-    for r, (number, fields) in enumerate(rows):
-        if len(fields) != len(header):
+    width = len(header)
+    cells, numbers = array.array("d"), array.array("q")
+    for fields in reader:
+        if not fields or all(not f.strip() for f in fields) or fields[0].lstrip().startswith("#"):
+            continue
+        number = reader.line_num
+        if len(fields) != width:
             raise CalibrationError(f"{source}, line {number}: {len(fields)} fields, the header has "
-                                   f"{len(header)}")
+                                   f"{width}")
         for c, cell in enumerate(fields):
             try:
                 x = float(cell)
             except ValueError:
-                raise CalibrationError(f"{source}, line {number}, column '{header[c]}': {cell!r} is "
-                                       "not a number") from None
+                raise CalibrationError(f"{source}, line {number}, column '{header[c]}': "
+                                       f"{quote(cell.strip())} is not a number") from None
             if not math.isfinite(x):
                 raise CalibrationError(f"{source}, line {number}, column '{header[c]}': not a finite "
-                                       f"number ({cell!r})")
-            data[r, c] = x
-    t = data[:, header.index("t")]
-    lines = tuple(number for number, _ in rows)
-    for k in range(1, len(t)):
-        if not t[k] > t[k - 1]:
-            raise CalibrationError(f"{source}, line {lines[k]}: t = {t[k]:g} is not after t = "
-                                   f"{t[k - 1]:g} on line {lines[k - 1]} (time must increase)")
+                                       f"number ({quote(cell.strip())})")
+            cells.append(x)
+        numbers.append(number)
+    if len(numbers) < 2:
+        raise CalibrationError(f"{source}: {len(numbers)} data row(s); a log needs at least two "
+                               "(the first is the initial state)")
+    data = np.frombuffer(cells, dtype=float).reshape(len(numbers), width)
+    t = data[:, header.index("t")].copy()
+    lines = np.array(numbers, dtype=np.int64)
+    back = np.flatnonzero(~(t[1:] > t[:-1]))
+    if back.size:
+        k = int(back[0]) + 1
+        raise CalibrationError(f"{source}, line {lines[k]}: t = {t[k]:g} is not after t = "
+                               f"{t[k - 1]:g} on line {lines[k - 1]} (time must increase)")
     return TrialLog(source=source, t=t, controls=data[:, [header.index(c) for c in CONTROL_NAMES]],
                     columns=columns, values=data[:, [header.index(c) for c in columns]], lines=lines)
 
@@ -438,6 +481,41 @@ def initial_state(log: TrialLog):
             [state[c] for c in ("u", "v", "w", "p", "q", "r")])
 
 
+def _interval_steps(span, dt: float):
+    """(whole time steps, the shorter last step or 0) that land exactly on the end of an
+    interval of ``span`` s (scalars or arrays), as :func:`simulate_log` steps it."""
+    whole = np.floor(np.asarray(span) / dt + 1e-9)
+    rest = np.asarray(span) - whole * dt
+    return whole, np.where(rest < 1e-9 * dt, 0.0, rest)
+
+
+def fit_runs(n_parameters: int) -> int:
+    """The runs of the model that every fit of ``n_parameters`` makes, at the least: the
+    start, its forward-difference Jacobian, one trust-region step, the optimum and its
+    central-difference Jacobian (:func:`fit`)."""
+    return 3 + 3 * n_parameters
+
+
+def check_log_steps(log: TrialLog, timestep: float, n_parameters: int) -> None:
+    """Refuse a log whose fit would take more than :data:`MAX_STEPS` MuJoCo steps in all
+    (:func:`fit_runs` runs of the whole log, as ``simulate`` refuses a run of more than
+    MAX_STEPS steps), before anything runs: one line naming the log, the first row past
+    the budget and its time."""
+    whole, rest = _interval_steps(np.diff(log.t), timestep)
+    steps = np.cumsum(whole + (rest > 0.0))
+    runs = fit_runs(n_parameters)
+    over = np.flatnonzero(steps * runs > MAX_STEPS)
+    if over.size:
+        k = int(over[0]) + 1
+        most = MAX_STEPS // runs
+        raise CalibrationError(
+            f"{log.source}, line {log.lines[k]}: t = {log.t[k]:g} s is {steps[k - 1]:.3g} time steps "
+            f"of {timestep:g} s after the first row (t = {log.t[0]:g} s), and a fit of "
+            f"{n_parameters} parameter(s) runs the log at least {runs} times: more than the "
+            f"{MAX_STEPS:.0e} steps a calibration may take in all (a log of at most "
+            f"{most * timestep:.3g} s at this --dt); shorten the log or lengthen --dt")
+
+
 def simulate_log(params: VehicleParams, log: TrialLog, *, timestep: float = DEFAULT_TIMESTEP,
                  sim: Simulation | None = None) -> np.ndarray:
     """The MuJoCo model through the log: rows of STATE_COLUMNS at the logged times.
@@ -455,11 +533,8 @@ def simulate_log(params: VehicleParams, log: TrialLog, *, timestep: float = DEFA
     out[0] = sim.paper_state()
     for k in range(1, log.rows):
         sim.set_controls(controls[k - 1])
-        span = log.t[k] - log.t[k - 1]
-        whole = int(math.floor(span / dt + 1e-9))
-        rest = span - whole * dt
-        if rest < 1e-9 * dt:
-            rest = 0.0
+        whole, rest = _interval_steps(log.t[k] - log.t[k - 1], dt)
+        whole, rest = int(whole), float(rest)
         if whole:
             sim.step(whole)
         if rest > 0.0:
@@ -806,6 +881,7 @@ def calibrate_log(params: VehicleParams, log: TrialLog, keys, *, sigma=None,
     """Fit parameters ``keys`` of ``params`` to ``log`` (see the module docstring)."""
     parameters = fit_parameters(params, keys)
     check_log_controls(log, params)
+    check_log_steps(log, timestep, len(parameters))
     levels = noise_levels(log, sigma)
     problem = LogProblem(params, log, parameters, levels, timestep)
     result = fit(problem, step=step, max_evaluations=max_evaluations, progress=progress)
