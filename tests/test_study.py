@@ -591,6 +591,50 @@ def test_a_second_runner_is_kept_off_the_store(tmp_path):
         run_study(path, backend="serial", output=db, resume=True, report=False)
 
 
+def test_a_symbolic_link_to_the_store_takes_the_same_lock(tmp_path):
+    from petrel_mj.studies.store import Store
+
+    path = write(tmp_path, SMALL)
+    (tmp_path / "real").mkdir()
+    db = tmp_path / "real" / "s.sqlite"
+    run_study(path, backend="serial", output=db, report=False)
+    link = tmp_path / "link.sqlite"
+    link.symlink_to(db)
+    (tmp_path / "folder").symlink_to(tmp_path / "real", target_is_directory=True)
+    with Store(db, load_study(path), resume=True):
+        for other in (link, tmp_path / "folder" / "s.sqlite"):
+            with pytest.raises(StudyError, match="another run is using"):
+                run_study(path, backend="serial", output=other, resume=True, report=False)
+    summary = run_study(path, backend="serial", output=link, overwrite=True, report=False)
+    assert summary["new"] == 6 and link.is_symlink() and len(table(db)) == 6
+
+
+# an integer design value SQLite cannot hold (a signed 64-bit INTEGER column)
+BIG = SMALL.replace("  rudder:\n", "  pitch_energy:\n    set: [power.pitch_energy_J_per_m]\n"
+                    "    values: [0, VALUE]\n  rudder:\n").replace(
+    "sampler: {kind: grid}", "  energy: dive.energy_per_km\nsampler: {kind: grid}\n"
+    "power: {hotel_W: 1.0, depth_m: 50.0}").replace("dive: {eq12:", "dive: {glide:")
+
+
+@pytest.mark.parametrize("value", [2 ** 63, 2 ** 64, -2 ** 63 - 1])
+def test_an_integer_design_value_the_store_cannot_hold_is_refused_at_its_line(tmp_path, capsys, value):
+    path = write(tmp_path, BIG.replace("VALUE", str(value)))
+    with pytest.raises(StudyError) as info:
+        load_study(path)
+    assert info.value.line == 6 and f"integer choice {value} is outside the 64-bit range" in str(info.value)
+    assert main([str(path), "--dry-run"]) == 2
+    assert f"line 6: integer choice {value}" in capsys.readouterr().err
+
+
+def test_the_largest_integer_design_value_is_stored_exactly(tmp_path):
+    path = write(tmp_path, BIG.replace("VALUE", str(2 ** 63 - 1)))
+    db = tmp_path / "big.sqlite"
+    summary = run_study(path, backend="serial", output=db, report=False)
+    assert summary["failed"] == 0
+    assert sorted({row[4] for row in table(db)}) == [0, 2 ** 63 - 1]  # after geometry.l_b
+    assert {r["pitch_energy"] for r in _csv_rows(summary["csv"])} == {"0", str(2 ** 63 - 1)}
+
+
 def test_linked_variable_with_factors(tmp_path):
     text = SMALL.replace("    set: [scenarios.turn.controls.delta_v]\n    values: [0.3, 0.7]",
                          "    set: {scenarios.turn.controls.delta_v: 0.5}\n    values: [0.6, 1.4]")

@@ -567,12 +567,20 @@ def _range(x) -> tuple[float, float]:
     return float(x[0]), float(x[1])
 
 
+#: the integers a store column holds (SQLite INTEGER is a signed 64-bit number)
+STORE_INT_RANGE = (-2 ** 63, 2 ** 63 - 1)
+
+
 def _choices(x) -> tuple:
     if not isinstance(x, list):
         raise _invalid(f"{{what}} must be a list, got {type(x).__name__}")
+    low, high = STORE_INT_RANGE
     for i, c in enumerate(x):
         if not isinstance(c, (bool, int, float, str)) or (isinstance(c, float) and not math.isfinite(c)):
             raise _invalid(f"choice {quote(c)} must be a finite number, a boolean or text", i)
+        if isinstance(c, int) and not isinstance(c, bool) and not low <= c <= high:
+            raise _invalid(f"integer choice {c} is outside the 64-bit range the store holds "
+                           f"[-2^63, 2^63 - 1]; write it as a float ({float(c):.6g}) if that is meant", i)
     return tuple(x)
 
 

@@ -6,8 +6,9 @@ per design variable and per metric), ``timings`` (wall time and worker of each d
 kept apart so that ``designs`` is identical between runs). WAL journal; each design is
 written in one transaction (BEGIN IMMEDIATE ... COMMIT), so a process killed at any
 point leaves whole rows only, and the primary key makes a duplicate impossible. A lock
-file (``flock``) keeps a second runner off the same store; the kernel drops it when
-the holder dies, however it dies. An existing store is checked on open (integrity, tables,
+file (``flock``) beside the store's resolved path keeps a second runner off the same
+store, whichever symbolic link names it; the kernel drops it when the holder dies,
+however it dies. An existing store is checked on open (integrity, tables,
 columns, meta, design ids) and refused with one line when it is damaged.
 """
 from __future__ import annotations
@@ -85,7 +86,10 @@ class Store:
             return
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._lock = open(self.path.with_name(self.path.name + ".lock"), "w")  # noqa: SIM115 - held
+            # the lock sits beside the file the path resolves to, so that a symbolic link to
+            # a store (or through a linked folder) takes the same lock as the store itself
+            real = self.path.resolve()
+            self._lock = open(real.with_name(real.name + ".lock"), "w")  # noqa: SIM115 - held
         except OSError as exc:
             raise StudyError(f"cannot write the store {self.path}: {exc.strerror or exc}",
                              study.source) from None
@@ -96,9 +100,9 @@ class Store:
             raise StudyError(f"another run is using the store {self.path}", study.source) from None
         try:
             if overwrite:
-                for suffix in ("", "-wal", "-shm", "-journal"):
+                for suffix in ("", "-wal", "-shm", "-journal"):  # the store a link names
                     with contextlib.suppress(FileNotFoundError):
-                        os.unlink(str(self.path) + suffix)
+                        os.unlink(str(real) + suffix)
             existed = self.path.exists()
             with self._sqlite("open"):
                 self.conn = sqlite3.connect(self.path, isolation_level=None, timeout=30.0)
