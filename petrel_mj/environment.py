@@ -24,7 +24,7 @@ import numpy as np
 
 from petrel_mj.errors import EnvironmentInputError
 from petrel_mj.hydro import environment as henv
-from petrel_mj.yaml_input import InputError, load_file, one_line, quote
+from petrel_mj.yaml_input import InputError, load_file, number, one_line, quote
 
 #: m/s: the largest current component accepted (the fastest ocean currents are about 3 m/s)
 MAX_CURRENT = 20.0
@@ -47,6 +47,26 @@ def _axis(values, name: str, source: str) -> np.ndarray:
         _fail(source, f"axis '{name}' must be strictly increasing, but {a[k]:g} is followed "
                       f"by {a[k + 1]:g}")
     return a
+
+
+def check_profile_depths(depth, source: str, what: str, places) -> np.ndarray:
+    """The depths of a current profile (m, positive down), however given (rows of an
+    environment file, a CSV table, :meth:`Current.profile`): each in [0, :data:`MAX_DEPTH`],
+    none given twice. ``what`` names the column or key, ``places`` each depth's place (a
+    file line, a row); an error names both."""
+    d = np.asarray(depth, dtype=float).reshape(-1)
+    places = list(places)
+    for value, place in zip(d, places):
+        if not 0.0 <= value <= MAX_DEPTH:  # NaN too
+            _fail(source, f"{what}, {place}: depth {number(value)} m is outside "
+                          f"[0, {MAX_DEPTH:g}] m (depth is positive down)")
+    order = np.argsort(d, kind="stable")
+    same = np.flatnonzero(np.diff(d[order]) == 0)
+    if same.size:
+        a, b = sorted((int(order[same[0]]), int(order[same[0] + 1])))
+        _fail(source, f"{what}: depth {number(d[a])} m is given twice, on {places[a]} and "
+                      f"{places[b]}")
+    return d
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -91,9 +111,10 @@ class Current:
 
     @classmethod
     def profile(cls, depth, velocity, source: str = "current profile") -> "Current":
-        """A steady current that varies with depth: ``depth`` (m, positive down, any order)
-        and ``velocity`` (n, 3), components (xi, eta, zeta) in m/s."""
+        """A steady current that varies with depth: ``depth`` (m, positive down, any order,
+        each in [0, MAX_DEPTH]) and ``velocity`` (n, 3), components (xi, eta, zeta) in m/s."""
         d = np.asarray(depth, dtype=float).reshape(-1)
+        check_profile_depths(d, source, "depth", (f"[{k}]" for k in range(d.size)))
         v = np.asarray(velocity, dtype=float).reshape(d.size, 3)
         order = np.argsort(-d)  # eta = -depth, increasing
         z = np.zeros(1)
@@ -350,6 +371,9 @@ def current_from_mapping(body: Mapping, source: str, base: Path, g: float = 9.81
             make = Current.profile if kind == "profile" else Current.series
             return make(axis, velocity, source=f"{path}")
         rows = _rows(source, f"current.{kind}", value, 4)
+        if kind == "profile":
+            check_profile_depths(rows[:, 0], source, "'current.profile'",
+                                 (f"row {k + 1}" for k in range(len(rows))))
         make = Current.profile if kind == "profile" else Current.series
         return make(rows[:, 0], rows[:, 1:], source=where)
     _keys(source, "current.netcdf", value, ("file", "variables", "fill"))

@@ -39,6 +39,7 @@ import gsw
 import numpy as np
 import xarray as xr
 
+from petrel_mj.environment import check_profile_depths
 from petrel_mj.errors import EnvironmentInputError
 from petrel_mj.yaml_input import one_line, quote
 
@@ -379,6 +380,12 @@ def read_current_netcdf(path, *, variables: Mapping | None = None,
         ds.close()
 
 
+def _grid_place(dims, mask: np.ndarray) -> str:
+    """Where the first true value of ``mask`` lies, as ``dim=index`` of the file's dims."""
+    index = np.unravel_index(int(np.flatnonzero(mask)[0]), mask.shape)
+    return ", ".join(f"{d}={int(i)}" for d, i in zip(dims, index))
+
+
 def _read_grid(ds, path: Path, variables: dict, fill) -> dict:
     names = {role: _find_velocity(ds, path, role, variables) for role in ("u", "v", "w")}
     u = ds.variables[names["u"]]
@@ -426,7 +433,12 @@ def _read_grid(ds, path: Path, variables: dict, fill) -> dict:
         if raw.dtype.kind not in "iuf":
             _fail(path, f"'{names[role]}' is not numeric ({raw.dtype})")
         a = raw.astype(np.float64) * scale
-        bad = ~np.isfinite(a)
+        infinite = np.isinf(a)  # not missing data: no fill stands in for it
+        if infinite.any():
+            _fail(path, f"'{names[role]}' has {int(infinite.sum())} of {a.size} values "
+                        f"infinite (the first at {_grid_place(dims, infinite)}): not a "
+                        "current; check the file")
+        bad = np.isnan(a)
         if bad.any():
             if fill is None:
                 _fail(path, f"'{names[role]}' has {int(bad.sum())} of {a.size} values NaN or "
@@ -612,8 +624,6 @@ def read_current_table(path, kind: str) -> tuple[np.ndarray, np.ndarray]:
     if not rows:
         _fail(path, f"the current {kind} table has a header but no rows")
     bounds = {c: (-MAX_CURRENT, MAX_CURRENT) for c in wanted[1:]}
-    if kind == "profile":
-        bounds["depth"] = (0.0, MAX_DEPTH)
     data = _numbers(path, columns, rows, wanted, bounds)
     axis = data[:, 0]
     velocity = np.zeros((axis.size, 3))
@@ -621,8 +631,8 @@ def read_current_table(path, kind: str) -> tuple[np.ndarray, np.ndarray]:
     velocity[:, 2] = data[:, 2]  # zeta = east
     if vertical in columns:
         velocity[:, 1] = data[:, 3]
-    if kind == "profile":
-        _repeats(path, "depth", axis, rows)
+    if kind == "profile":  # the rule of every profile's depths, as in an environment file
+        check_profile_depths(axis, str(path), "column 'depth'", (f"line {no}" for no, _ in rows))
     else:
         d = np.diff(axis)
         if np.any(d <= 0):

@@ -317,7 +317,7 @@ def test_profile_and_series_tables_east_north_up(tmp_path):
 
 @pytest.mark.parametrize("kind, text, words", [
     ("profile", "depth,xi,eta,zeta\n0,0.1,0,x\n", ["line 2", "'zeta'", "'x'"]),
-    ("profile", "depth,xi,eta,zeta\n0,0.1,0,0\n0,0.2,0,0\n", ["'depth'", "lines 2 and 3"]),
+    ("profile", "depth,xi,eta,zeta\n0,0.1,0,0\n0,0.2,0,0\n", ["'depth'", "line 2 and line 3"]),
     ("profile", "depth,xi,eta\n0,0.1,0\n", ["needs columns xi, eta, zeta"]),
     ("profile", "depth,xi,eta,zeta,east,north\n0,0,0,0,0,0\n", ["not both"]),
     ("series", "time,xi,eta,zeta\n0,0,0,0\n10,0,0,0\n5,0,0,0\n", ["line 4", "times must increase"]),
@@ -374,3 +374,41 @@ def test_environment_water_ctd_file(tmp_path):
     assert rho == pytest.approx(0.75 * rho_200 + 0.25 * rho_1000, rel=1e-14)
     assert p == pytest.approx(0.75 * p_200 + 0.25 * p_1000, rel=1e-14)
     assert env.water.at(0.0)[0] == pytest.approx(cast["rho"][-1], rel=1e-14)
+
+
+def test_netcdf_infinite_values_are_not_called_missing(tmp_path):
+    ds = cmems()
+    ds["uo"].loc[{"depth": 200.0}] = np.inf  # a corrupt level: no fill makes it a current
+    ds.to_netcdf(tmp_path / "inf.nc")
+    for fill in (None, 0.0):
+        with pytest.raises(EnvironmentInputError) as err:
+            od.read_current_netcdf(tmp_path / "inf.nc", fill=fill)
+        message = str(err.value)
+        for word in ("'uo'", "18 of 72", "infinite", "inf.nc"):
+            assert word in message, message
+        assert "NaN" not in message and "missing" not in message, message
+
+
+@pytest.mark.parametrize("depth", ["-100", "1e9", "12000.5"])
+def test_profile_depths_one_rule_for_csv_and_yaml(tmp_path, depth):
+    """A depth outside [0, 12000] m is refused alike from a CSV table and from rows in YAML,
+    each message naming where the depth is."""
+    path = write(tmp_path / "p.csv", f"depth,xi,eta,zeta\n0,0.1,0,0\n{depth},0.2,0,0\n")
+    with pytest.raises(EnvironmentInputError) as from_csv:
+        od.read_current_table(path, "profile")
+    with pytest.raises(EnvironmentInputError) as from_yaml:
+        environment_from_mapping({"current": {"profile": [[0, 0.1, 0, 0],
+                                                          [float(depth), 0.2, 0, 0]]}},
+                                 "env.yaml")
+    csv_message, yaml_message = str(from_csv.value), str(from_yaml.value)
+    assert "line 3" in csv_message and str(path) in csv_message, csv_message
+    assert "current.profile" in yaml_message and "row 2" in yaml_message, yaml_message
+    rule = csv_message.split(": depth ", 1)[1]
+    assert rule == yaml_message.split(": depth ", 1)[1], (csv_message, yaml_message)
+    assert "is outside [0, 12000] m" in rule, rule
+
+
+def test_profile_depth_given_twice_in_yaml(tmp_path):
+    with pytest.raises(EnvironmentInputError, match=r"depth 5 m is given twice.*row 1.*row 3"):
+        environment_from_mapping({"current": {"profile": [[5, 0.1, 0, 0], [0, 0, 0, 0],
+                                                          [5, 0.2, 0, 0]]}}, "env.yaml")
