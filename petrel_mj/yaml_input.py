@@ -25,6 +25,7 @@ shortened to :data:`QUOTE_LIMIT` characters, and a message is one line of at mos
 """
 from __future__ import annotations
 
+import math
 import os
 import re
 import reprlib
@@ -92,6 +93,14 @@ def quote(value: Any, limit: int = QUOTE_LIMIT) -> str:
         text = f"<{type(value).__name__}>"
     text = one_line(text)
     return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def number(x) -> str:
+    """A number for an error message: as short as ``:g`` when that shows it exactly, else
+    every digit (``repr``), so that a value just outside a range is not shown as its end."""
+    x = float(x)
+    short = f"{x:g}"
+    return short if not math.isfinite(x) or float(short) == x else repr(x)
 
 
 def one_line(text: str, limit: int = MESSAGE_LIMIT) -> str:
