@@ -208,8 +208,14 @@ def atomic_output(path: Path):
         handle = stack.enter_context(atomic_open(path, "w", newline=""))
     except OSError as exc:
         raise CliError(f"cannot write output '{path}': {exc.strerror or exc}") from None
-    with stack:
-        yield handle
+    try:
+        with stack:
+            yield handle
+    except OSError as exc:
+        if exc.filename is not None:  # another file's error: it names that file itself
+            raise
+        # a write or the final flush into the temporary file failed (e.g. the disk is full)
+        raise CliError(f"cannot write output '{path}': {exc.strerror or exc}") from None
 
 
 def _progress(total: float, desc: str, unit: str = "sim s"):

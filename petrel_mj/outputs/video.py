@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import errno
 import math
+import os
 import queue
 import threading
 from pathlib import Path
@@ -42,7 +43,7 @@ AUTO_CLIP_SECONDS = 20.0  # with speedup None, the clip lasts at most this long
 MAX_SIZE = 4096
 #: at most this many frames (about 55 min at 30 fps) in one video; MuJoCo steps: MAX_STEPS
 MAX_FRAMES = 100_000
-_TEMP_SUFFIX = ".tmp.mp4"  # ffmpeg picks the format by extension
+_TEMP_SUFFIX = ".tmp.mp4"  # an .mp4 to whoever looks at the directory meanwhile
 #: x264's speed preset. At mediapy's quantizer (qp 20 up to 640x480, 28 above) "veryfast"
 #: takes about half the encoder CPU time of ffmpeg's default "medium" for the same quality
 #: (640x480 helix frames: PSNR 39.05 against 39.16 dB, file 3 % larger); on two cores that
@@ -259,10 +260,11 @@ def record(name: str, output, *, camera: str = "chase", seconds: float | None = 
     quantizer = 20 if width * height <= 640 * 480 else 28  # mediapy's own default
     with Renderer(model, width, height) as renderer:
         renderer.camera_id(camera)  # unknown camera: fail before rendering anything
-        with _atomic_video_path(Path(output)) as tmp:
+        with _atomic_video_path(Path(output)) as tmp, _write_errors(output):
+            # -f mp4: the container is named, so ffmpeg writes it whatever the file's name
             with mediapy.VideoWriter(tmp, shape=(height, width), fps=video_fps, codec="h264",
                                      qp=quantizer,
-                                     ffmpeg_args=["-preset", X264_PRESET]) as writer:
+                                     ffmpeg_args=["-preset", X264_PRESET, "-f", "mp4"]) as writer:
                 feed = _FrameFeed(writer)
                 try:
                     for t in frames:
@@ -281,6 +283,41 @@ def record(name: str, output, *, camera: str = "chase", seconds: float | None = 
             # frames are `interval` apart: what they span, in whole frame intervals
             "simulated_s": max(count - 1, 0) * interval, "start_s": first,
             "end_s": None if first is None else first + max(count - 1, 0) * interval}
+
+
+@contextlib.contextmanager
+def _write_errors(output):
+    """The video writer's failures (a full disk, ffmpeg stopping) as one PetrelError naming
+    ``output``. An OSError is the pipe's or the file's; mediapy's RuntimeError carries
+    ffmpeg's error output, of which the cause (e.g. "No space left on device") is kept.
+    PetrelErrors (rendering, the run) pass unchanged."""
+    try:
+        yield
+    except PetrelError:
+        raise
+    except (OSError, RuntimeError) as exc:
+        raise PetrelError(f"cannot write video '{output}': {_write_reason(exc)}") from None
+
+
+def _write_reason(exc: BaseException) -> str:
+    """Why writing failed, in a few words: the first error's errno text (a frame's write
+    that failed comes before ffmpeg's complaint at closing), else the cause ffmpeg names,
+    else ffmpeg's last line."""
+    chain = []
+    while exc is not None and exc not in chain:
+        chain.append(exc)
+        exc = exc.__context__
+    for error in reversed(chain):  # the first failure first
+        if isinstance(error, OSError) and error.errno not in (None, errno.EPIPE):
+            return error.strerror or str(error)
+    text = "\n".join(str(error) for error in chain)
+    for code in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS, errno.EACCES, errno.EIO):
+        if os.strerror(code) in text:
+            return os.strerror(code)
+    lines = [line.strip() for line in str(chain[0]).splitlines() if line.strip()]
+    if isinstance(chain[0], BrokenPipeError) or not lines:
+        return "ffmpeg stopped before the video was complete"
+    return lines[-1]
 
 
 class _FrameFeed:
