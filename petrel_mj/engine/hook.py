@@ -151,6 +151,13 @@ H_MIN = H_HYDRO + HYDRO_SIZE + henv.E_HEAD  # the shortest block: the environmen
 MARK_SIZE = 21  # the added-mass mark: the hull's 21 entries of M as the hook left them
 U_APPLIED = MARK_SIZE  # how many times the hook applied the block to this MjData
 USERDATA_SIZE = MARK_SIZE + 1
+#: what a call whose force code raised costs the count at U_APPLIED. numba reports an
+#: exception inside a cfunc as "Exception ignored" and returns, so MuJoCo steps on with
+#: whatever the call had added; the call subtracts FAILED before the force code and adds
+#: FAILED + 1 after it, and a call that raised leaves the count FAILED lower. Every check
+#: of the count (``ran < steps``) then fails, and :func:`check_step` says how many calls
+#: raised. 2**32 keeps the count an exact integer in a float64 for 2**20 failed calls.
+FAILED = 2.0 ** 32
 
 LAYOUT_FIELDS = tuple(range(H_LAYOUT_END))
 
@@ -798,7 +805,10 @@ def _applier(still):
         eflags = int(env[E_FLAGS])
         # rotation body -> world from the free joint's quaternion (w, x, y, z)
         qw, qx, qy, qz = qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6]
-        s = 1.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
+        norm2 = qw * qw + qx * qx + qy * qy + qz * qz
+        if norm2 < 1e-30:  # as MuJoCo's kinematics reads it (mju_normalize4): no rotation
+            qw, qx, qy, qz, norm2 = 1.0, 0.0, 0.0, 0.0, 1.0
+        s = 1.0 / norm2
         r00 = 1.0 - 2.0 * s * (qy * qy + qz * qz)
         r01 = 2.0 * s * (qx * qy - qz * qw)
         r02 = 2.0 * s * (qx * qz + qy * qw)
@@ -1135,6 +1145,7 @@ def _compile_callback():
     h_min = H_MIN
     o_timestep, o_integrator = off[("mjOption", "timestep")], off[("mjOption", "integrator")]
     rk4 = _RK4
+    failed = FAILED
 
     @cfunc(types.void(types.voidptr, types.voidptr), nopython=True)
     def passive(m, d):
@@ -1174,7 +1185,8 @@ def _compile_callback():
             damping_dt = _f64_pointer(mi + o_timestep)[0]
         di = _voidptr_to_int(d)
         userdata = _f64_pointer(_read_i64(di + o_user))
-        userdata[int(block[H_UDATA]) + U_APPLIED] += 1.0  # per MjData: no atomics, no sharing
+        count = int(block[H_UDATA]) + U_APPLIED  # per MjData: no atomics, no sharing
+        userdata[count] -= failed  # kept if the force code raises (FAILED)
         if apply_block(block, _f64_pointer(_read_i64(di + o_qpos)),
                        _f64_pointer(_read_i64(di + o_qvel)), _f64_pointer(_read_i64(di + o_ctrl)),
                        _f64_pointer(_read_i64(di + o_m)), _f64_pointer(_read_i64(di + o_qld)),
@@ -1182,6 +1194,7 @@ def _compile_callback():
                        _f64_pointer(_read_i64(di + o_qfrc)), damping_dt,
                        _f64_pointer(_read_i64(di + o_act)), _f64_pointer(di + o_time)[0]):
             factor_m(m, d)
+        userdata[count] += failed + 1.0
 
     return passive, off
 
@@ -1420,7 +1433,8 @@ def check_block(model: mujoco.MjModel) -> None:
 def applied_count(model: mujoco.MjModel, data: mujoco.MjData) -> int:
     """How many times the hook has applied ``model``'s block to ``data`` (kept in
     ``data.userdata``, so per MjData: threads never share it). A step adds at least one (four
-    with RK4); :func:`mujoco.mj_resetData` sets it to zero. 0 for a model without a block."""
+    with RK4); :func:`mujoco.mj_resetData` sets it to zero. 0 for a model without a block.
+    Each call whose force code raised takes :data:`FAILED` off it (:func:`check_step`)."""
     if not is_petrel_model(model) or model.nnumeric < 1 or model.numeric_size[0] < H_MIN:
         return 0
     k = int(model.numeric_data[H_UDATA]) + U_APPLIED
@@ -1469,6 +1483,12 @@ def check_step(model: mujoco.MjModel, ran: int, min_applied: int = 1) -> None:
     """
     if ran >= min_applied and not model.numeric_data[H_STATUS:H_STATUS + 1].any():
         return
+    if ran < 0:  # each call that raised took FAILED off the count (completed ones < FAILED)
+        raised = -(ran // int(FAILED))
+        raise HookError(f"the PETREL hydrodynamics hook's force code raised an exception in "
+                        f"{raised} of its calls (numba printed it above as 'Exception "
+                        "ignored'), so those calls added no hydrodynamic, propeller or bladder "
+                        "force: the step is not a valid one")
     check_block(model)  # names a block the hook would not read or refused
     raise HookError(f"the PETREL hydrodynamics hook applied the block {ran} times in a step "
                     f"that needed {min_applied} (mjcb_passive now holds "
