@@ -19,7 +19,7 @@ import numpy as np
 from petrel_mj.hydro import layout
 from petrel_mj.hydro.added_mass import added_mass_matrix
 from petrel_mj.errors import ControlError, ParameterError
-from petrel_mj.yaml_input import InputError, one_line, parse, quote, read_text
+from petrel_mj.yaml_input import InputError, number, one_line, parse, quote, read_text
 
 from petrel_mj.resources import mjcf_path
 
@@ -41,7 +41,8 @@ _GAIN = (1e-6, 1e12)  # servo stiffness, N/m or N m/rad
 _SCHEMA: dict[str, dict[str, tuple[str, str, str, tuple[float, float]]]] = {
     "environment": {
         "rho": ("kg/m^3", "scalar", "positive", (1e-3, 1e5)),
-        "g": ("m/s^2", "scalar", "nonnegative", (0.0, 1e3)),
+        # weight, buoyancy, the energy meter and the reference solver divide by g
+        "g": ("m/s^2", "scalar", "positive", (1e-3, 1e3)),
     },
     "geometry": {
         "L": ("m", "scalar", "positive", _LENGTH),
@@ -252,7 +253,8 @@ def _in_bounds(source, key, x, unit, rule, bounds):
     low = low if rule in ("positive", "inertia") else 0.0 if rule == "nonnegative" else -high
     if not low <= x <= high:
         unit = "" if unit == "-" else f" {unit}"
-        _fail(source, key, f"{x:g}{unit} is outside the allowed range [{low:g}, {high:g}]{unit}")
+        _fail(source, key, f"{number(x)}{unit} is outside the allowed range "
+                           f"[{number(low)}, {number(high)}]{unit}")
     return x
 
 
@@ -279,7 +281,7 @@ def _check_entry(source, key, entry, unit, kind, rule, bounds):
             _fail(source, key, f"must be >= 0, got {x}")
         if rule == "sign":
             if x not in (1.0, -1.0):
-                _fail(source, key, f"must be +1 or -1, got {x:g}")
+                _fail(source, key, f"must be +1 or -1, got {number(x)}")
             return x
         return _in_bounds(source, key, x, unit, rule, bounds)
     size = 3 if kind == "vec3" else 2
@@ -402,17 +404,20 @@ def control_vector(controls: Mapping[str, float], params: VehicleParams) -> dict
     for name, value in controls.items():
         if name not in out:
             raise ControlError(f"unknown control {quote(name)} (valid: {', '.join(CONTROL_NAMES)})")
-        if isinstance(value, bool):
-            raise ControlError(f"control '{name}': expected a number, got {quote(value)}")
+        if isinstance(value, np.ndarray) and value.ndim == 0:
+            value = value[()]  # a 0-d array: its number
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):  # text too: '7'
+            raise ControlError(f"control '{name}': expected a number, got {quote(value)} "
+                               f"({type(value).__name__})")
         try:
             x = float(value)
-        except (TypeError, ValueError):
-            raise ControlError(f"control '{name}': expected a number, got {quote(value)}") from None
+        except (OverflowError, ValueError):  # an integer past 1e308
+            raise ControlError(f"control '{name}': value {quote(value)} is too large") from None
         if not math.isfinite(x):
             raise ControlError(f"control '{name}': value {quote(value)} is not finite")
         lo, hi = params.control_ranges[name]
         if not lo <= x <= hi:
-            shown = [f"{v:g}" if float(f"{v:g}") == v else repr(float(v)) for v in (x, lo, hi)]
+            shown = [number(v) for v in (x, lo, hi)]
             raise ControlError(f"control '{name}' = {shown[0]} is outside its range "
                                f"[{shown[1]}, {shown[2]}] (Table I)")  # every digit that differs
         out[name] = x

@@ -341,13 +341,13 @@ def test_control_vector_out_of_range(params, name, value, range_text):
     assert f"'{name}'" in msg and range_text in msg and "range" in msg, msg
 
 
-@pytest.mark.parametrize("value", [math.nan, math.inf, "nan"])
+@pytest.mark.parametrize("value", [math.nan, math.inf, np.float32("inf")])
 def test_control_vector_non_finite(params, value):
     with pytest.raises(ControlError, match="'dB'.*not finite"):
         control_vector({"dB": value}, params)
 
 
-@pytest.mark.parametrize("value", ["seven", None, [1.0], {}])
+@pytest.mark.parametrize("value", ["seven", "7", "nan", b"7", None, [1.0], {}])
 def test_control_vector_not_a_number(params, value):
     with pytest.raises(ControlError, match="'dB'.*expected a number"):
         control_vector({"dB": value}, params)
