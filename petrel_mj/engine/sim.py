@@ -15,6 +15,7 @@ during a step go into the :class:`~petrel_mj.errors.SimulationDiverged` message
 from __future__ import annotations
 
 import ctypes
+import functools
 import math
 import numbers
 import sys
@@ -217,8 +218,30 @@ def place_vehicle(model: mujoco.MjModel, data: mujoco.MjData, index: ModelIndex,
     data.qvel[index.joint_dof["propeller"]] = 2 * math.pi * controls["n"]
 
 
+def _exclusive(method):
+    """``method`` of a :class:`Simulation`, refused while another thread is inside one: an
+    MjData stepped from two threads at once corrupts MuJoCo's memory (and crashes the
+    interpreter), so each thread needs a Simulation of its own."""
+    @functools.wraps(method)
+    def exclusive(self, *args, **kwargs):
+        lock = self._lock
+        if not lock.acquire(blocking=False):
+            raise RuntimeError(f"Simulation.{method.__name__}: this Simulation is in use by "
+                               "another thread; MuJoCo's MjData cannot be shared between "
+                               "threads, so give each thread its own Simulation (or use "
+                               "petrel_mj.rollout for many runs at once)")
+        try:
+            return method(self, *args, **kwargs)
+        finally:
+            lock.release()
+    return exclusive
+
+
 class Simulation:
     """One PETREL vehicle in MuJoCo with the hydrodynamics hook.
+
+    One thread at a time: a call from a second thread while another is stepping, resetting
+    or rendering it raises RuntimeError instead of corrupting the shared MjData.
 
     Args:
         params: vehicle parameters (default: the paper's PETREL).
@@ -238,6 +261,7 @@ class Simulation:
                  integrator: str = DEFAULT_INTEGRATOR, flags=None, scene: bool = True,
                  environment: Environment | None = None, actuator_dynamics: bool = False,
                  energy: bool = False):
+        self._lock = threading.RLock()
         hook.install()
         if actuator_dynamics:
             hook.install_actuator_dynamics()
@@ -265,6 +289,7 @@ class Simulation:
     def time(self) -> float:
         return float(self.data.time)
 
+    @_exclusive
     def set_controls(self, controls: Mapping[str, float] | None = None, **kwargs) -> None:
         """Set actuator commands by Table I name (validated: range, finiteness, names)."""
         given = {**(controls or {}), **kwargs}
@@ -272,6 +297,7 @@ class Simulation:
         self.controls.update({name: valid[name] for name in given})
         self.data.ctrl[self._ctrl_ids] = [self.controls[n] for n in CONTROL_NAMES]
 
+    @_exclusive
     def reset(self, controls: Mapping[str, float] | None = None, *, u0: float = START_SURGE_SPEED,
               position=(0.0, 0.0, 0.0), angles=(0.0, 0.0, 0.0), nu=None) -> None:
         """Reset to a paper-frame pose and velocity, internal masses and fins at their commands.
@@ -291,6 +317,7 @@ class Simulation:
         if self.meter is not None:
             self.meter.reset(d)
 
+    @_exclusive
     def step(self, nstep: int = 1) -> None:
         """Advance ``nstep`` steps; raise :class:`SimulationDiverged` at the step that failed.
 
@@ -346,6 +373,7 @@ class Simulation:
                         raise
                 raise first
 
+    @_exclusive
     def render(self, width: int = 640, height: int = 480, camera="chase") -> np.ndarray:
         """The vehicle now, as an (height, width, 3) uint8 image of the underwater scene that
         ``petrel-mj video`` renders (fog, marine snow, the trail since the last reset).
@@ -365,6 +393,7 @@ class Simulation:
             parts.append(self.meter.row(self.data))
         return np.concatenate(parts)
 
+    @_exclusive
     def run(self, duration: float, sample: float = 1.0, progress=None) -> np.ndarray:
         """Step for ``duration`` s and return paper states every ``sample`` s (first row: now).
 
