@@ -28,9 +28,10 @@ name to a number (held for the whole run) or to a sequence of one value per samp
 The internal masses and fins start at the first controls, as ``Simulation.reset`` puts them.
 
 How it runs. The members are cut into groups of consecutive members that the ``threads``
-threads take as they come free, longest first: each group takes 1 / (:data:`GUIDED` x threads)
-of the members not yet taken, so the last groups are single members and the threads finish
-within about one member's run of each other, even when one CPU runs slower than the other (as
+threads (at most one per member, at most :data:`MAX_THREADS`) take as they come free,
+longest first: each group takes 1 / (:data:`GUIDED` x threads) of the members not yet
+taken, so the last groups are single members and the threads finish within about one
+member's run of each other, even when one CPU runs slower than the other (as
 the vCPUs of a shared machine do) or members stop early. Each thread steps its groups with its
 own ``mujoco.rollout.Rollout`` (no threads of its own: it steps in the thread that calls it,
 the GIL released), its own MjData and its own buffers, so no thread waits for another at a
@@ -100,6 +101,13 @@ def default_threads() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # not Linux
         return max(1, os.cpu_count() or 1)
+
+
+#: the most threads a BatchRollout takes (64, or the CPUs if more). Each keeps a Rollout, an
+#: MjData per model and its buffers; far more threads than CPUs only cost memory, and the
+#: C library's allocator does not give it back (on 2 CPUs: flat over 15 runs of 64 threads,
+#: growing by about 50 MB a run with 256)
+MAX_THREADS = max(64, default_threads())
 
 
 class _Vehicle:
@@ -318,6 +326,9 @@ class BatchRollout:
             threads = default_threads()
         if isinstance(threads, bool) or not isinstance(threads, numbers.Integral) or threads < 1:
             raise ValueError(f"threads must be a whole number >= 1, got {threads!r}")
+        if threads > MAX_THREADS:
+            raise ValueError(f"threads must be at most {MAX_THREADS} (this process may run on "
+                             f"{default_threads()} CPUs), got {threads}")
         if isinstance(chunk_bytes, bool) or not isinstance(chunk_bytes, numbers.Integral) \
                 or chunk_bytes < 1:
             raise ValueError(f"chunk_bytes must be a whole number >= 1, got {chunk_bytes!r}")
@@ -325,12 +336,15 @@ class BatchRollout:
         self.threads = int(threads)
         self.chunk_bytes = int(chunk_bytes)
         # one Rollout per thread, each stepping in the thread that calls it (nthread 0; the
-        # GIL is released while it steps): no barrier across threads at each chunk
-        self._pools = [mj_rollout.Rollout(nthread=0) for _ in range(self.threads)]
+        # GIL is released while it steps): no barrier across threads at each chunk. A run
+        # uses at most one thread per member; the pools, MjData and buffers of the threads
+        # are made when a run first needs them, and kept
+        self._pools: list = []
         self._datas: dict[tuple, list] = {}  # model signature -> one MjData per thread
         # each thread's state buffers, kept from chunk to chunk and run to run (no page faults
         # after the first); bounded by chunk_bytes
-        self._buffers: list[dict] = [{} for _ in range(self.threads)]
+        self._buffers: list[dict] = []
+        self._closed = False
         self._lock = threading.Lock()  # one run at a time: the threads' MjData are shared
 
     def __enter__(self):
@@ -347,6 +361,7 @@ class BatchRollout:
         self._pools = []
         self._datas.clear()
         self._buffers = []
+        self._closed = True
 
     def vehicles(self, vehicles=None, *, timestep: float = DEFAULT_TIMESTEP,
                  integrator: str = DEFAULT_INTEGRATOR, flags=None,
@@ -416,7 +431,7 @@ class BatchRollout:
 
     def _run(self, vehicles, controls, duration, sample, initial, timestep, integrator, flags,
              progress, environment=None) -> np.ndarray:
-        if not self._pools:
+        if self._closed:
             raise RuntimeError("this BatchRollout is closed")
         vlist = self.vehicles(vehicles, timestep=timestep, integrator=integrator, flags=flags,
                               environment=environment)
@@ -440,24 +455,29 @@ class BatchRollout:
         return self._roll(members, ctrls, starts, nper, nsamples, dt, progress)
 
     # -- internals --------------------------------------------------------------------
-    def _datas_for(self, vehicle: _Vehicle) -> list:
-        key = vehicle.signature()
-        if key not in self._datas:
-            self._datas[key] = [mujoco.MjData(vehicle.model) for _ in range(self.threads)]
-        return self._datas[key]
+    def _datas_for(self, vehicle: _Vehicle, threads: int = 1) -> list:
+        """One MjData of ``vehicle``'s structure per thread, for the first ``threads``."""
+        datas = self._datas.setdefault(vehicle.signature(), [])
+        while len(datas) < threads:
+            datas.append(mujoco.MjData(vehicle.model))
+        return datas
 
     def _roll(self, members, ctrls, starts, nper, nsamples, dt, progress) -> np.ndarray:
         first = members[0]
         m0 = first.model
         batch = len(members)
+        threads = min(self.threads, batch)  # a thread with no member would only cost memory
+        while len(self._pools) < threads:
+            self._pools.append(mj_rollout.Rollout(nthread=0))
+            self._buffers.append({})
         run = _Run(members, ctrls, starts, nper, nsamples, dt,
-                   max(1, self.chunk_bytes // self.threads))
+                   max(1, self.chunk_bytes // threads))
         run.rows[:, 0] = _paper_rows(starts, m0.nq, first.index.hull_qpos, first.index.hull_dof)
-        datas = self._datas_for(first)
+        datas = self._datas_for(first, threads)
         # groups of members, handed to the threads as they come free, longest first (balance
         # when a thread is slowed or members stop early); each thread steps its groups with its
         # own Rollout, MjData and buffers
-        groups = _groups(batch, self.threads)
+        groups = _groups(batch, threads)
         lock, errors, reports = threading.Lock(), [], queue.SimpleQueue()
 
         def report(seconds) -> None:
@@ -477,11 +497,11 @@ class BatchRollout:
             finally:
                 put(None)
 
-        if self.threads == 1:  # this thread steps and reports as it goes
+        if threads == 1:  # this thread steps and reports as it goes
             work(0, lambda seconds: None if seconds is None else report(seconds))
         else:  # the threads step; this one reports (progress runs in the caller's thread)
             workers = [threading.Thread(target=work, args=(t, reports.put), daemon=True,
-                                        name=f"petrel-rollout-{t}") for t in range(self.threads)]
+                                        name=f"petrel-rollout-{t}") for t in range(threads)]
             for w in workers:
                 w.start()
             running = len(workers)
