@@ -5,6 +5,7 @@ eta (up), zeta. Units SI, angles in rad.
 """
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -61,6 +62,32 @@ class Physics(mujoco.Physics):
     def water_velocity(self) -> np.ndarray:
         """The current (xi, eta, zeta) in m/s where the vehicle is now (0 in still water)."""
         return hook.water_velocity(self.model.ptr, float(self.data.time), self.position())
+
+    # -- copies ----------------------------------------------------------------------
+    # dm_control keeps a Physics' state in its MjData alone (``__getstate__`` returns it;
+    # ``copy`` rebuilds from it), so its copies lost what lives beside it: the step mode
+    # the Environment chose (``legacy_step``: without it a copy steps the old way, mj_step2
+    # on the last step's stale positions), the vehicle, the water, the energy meter, a
+    # divergence. They travel with the data here.
+    _CARRIED = ("params", "environment", "legacy_step", "meter", "_diverged")
+
+    def _carried(self) -> dict:
+        return {k: self.__dict__[k] for k in self._CARRIED if k in self.__dict__}
+
+    def __getstate__(self):
+        return self.data, self._carried()
+
+    def __setstate__(self, state):
+        data, carried = state if isinstance(state, tuple) else (state, {})
+        super().__setstate__(data)
+        self.__dict__.update(carried)  # deepcopy and pickle have copied these already
+
+    def copy(self, share_model=False) -> "Physics":
+        """A copy (dm_control's :meth:`~dm_control.mujoco.Physics.copy`) that steps as this
+        one does: with its vehicle, water, step mode and its own copy of the energy meter."""
+        new = super().copy(share_model=share_model)
+        new.__dict__.update({k: copy.copy(v) for k, v in self._carried().items()})
+        return new
 
     def _reload_from_data(self, data):
         self._diverged = None
