@@ -374,8 +374,10 @@ def cmd_experiment(args) -> int:
         out["paper"] = paper
         out["experiment"] = exp.name
         out["engine"] = args.engine
+        out["backward"] = metrics["backward"]  # u < 0: the figures are a tail-first motion's
         if erratum is not None:
-            out["erratum"] = {"set": dict(exp.erratum), **{k: metrics_erratum[k] for k in keys}}
+            out["erratum"] = {"set": dict(exp.erratum), **{k: metrics_erratum[k] for k in keys},
+                              "backward": metrics_erratum["backward"]}
         print(json.dumps(out, indent=2))
         return 0
 
@@ -406,6 +408,13 @@ def cmd_experiment(args) -> int:
     if exp.helix:
         print("period and rise are per full turn; the paper prints half turns: "
               f"{paper['period_s'] / 2:g} s and {paper['rise_per_turn_m'] / 2:g} m")
+    reported = [("", metrics)] + ([("the erratum's ", metrics_erratum)] if erratum is not None else [])
+    for label, m in reported:
+        if m["backward"]:
+            what = "helix" if exp.helix and m.get("psi_dot") else "run"
+            print(f"warning: {label}steady state moves backward (u = {m['u']:.3g} m/s < 0): "
+                  f"the vehicle flies tail first, and its figures are those of a backward "
+                  f"{what}, not the forward {what} of the experiment")
     if exp.note:
         print(f"note: {exp.note}")
     return 0

@@ -168,3 +168,73 @@ def test_indices_along_a_trajectory(params):
     assert f[0, 1] == pytest.approx(-5.0 / (params.mass + params.added["l22"]), rel=1e-9)
     assert f[0, 5] < 0
     assert np.abs(f[-1]).max() < 1e-4  # settled into the straight glide: balanced
+
+
+# ------------------------------------------------------------------------ backward steady states
+_HELIX = {"dB": 7.0, "dlp": 0.1, "delta_v": 0.7}
+
+
+@pytest.fixture(scope="module")
+def light_helix(params):
+    """The rudder helix's controls on a vehicle with a lighter main mass (110 kg): it turns
+    tail first."""
+    light = params.with_overrides({"main_mass.m": 110.0})
+    return light, simulate(light, _HELIX, 1000.0)
+
+
+def test_a_backward_steady_state_is_flagged(params, light_helix):
+    """A run that settles moving tail first (u < 0) gives a SteadyState flagged backward,
+    in its properties and its dict; the paper's forward helix is not."""
+    from petrel_mj.analysis.steady import SteadyState
+
+    light, rows = light_helix
+    state = SteadyState.from_rows(rows, _HELIX)
+    assert rows[-300:, 7].max() < 0  # the run itself: surge astern over its last 300 s
+    assert state.backward and state.as_dict()["backward"] is True
+    assert math.isfinite(state.diameter_m)  # a real path, flagged rather than hidden
+    forward = SteadyState.from_rows(simulate(params, _HELIX, 1000.0), _HELIX)
+    assert not forward.backward and forward.as_dict()["backward"] is False
+    assert not eq.trim(params, _HELIX).backward
+
+
+def test_the_studies_report_a_backward_steady_state(params, light_helix):
+    from petrel_mj.analysis.steady import SteadyState
+    from petrel_mj.studies.metrics import METRICS, steady_state_metrics
+
+    light, rows = light_helix
+    assert "backward" in METRICS
+    assert steady_state_metrics(light, SteadyState.from_rows(rows, _HELIX), None)["backward"] == 1.0
+    assert steady_state_metrics(params, eq.trim(params, _HELIX), None)["backward"] == 0.0
+
+
+def test_trim_names_a_backward_glide_and_the_pitch_mass_that_dives_forward(params):
+    """dB = -5 N with the pitch mass 0.1 m aft sinks tail first: trim says so, and names the
+    shift beyond which the heavy vehicle dives nose first, which holds on both sides."""
+    import re
+
+    with pytest.raises(eq.TrimError) as info:
+        eq.trim(params, {"dB": -5.0, "dlp": -0.1})
+    message = str(info.value)
+    assert "controls dB=-5, dlp=-0.1:" in message and "backward (tail-first) sink" in message
+    u = float(re.search(r"u = (-?[0-9.]+) m/s", message).group(1))
+    assert u < 0
+    limit = float(re.search(r"move the pitch mass forward, dlp > (-?[0-9.]+) m", message).group(1))
+    assert -0.1 < limit < 0.1
+    assert eq.trim(params, {"dB": -5.0, "dlp": limit + 0.02}).nu[0] > 0
+    assert eq.eq12_glide_pitch(params, -5.0, limit - 0.005) > 0 > eq.eq12_glide_pitch(params, -5.0, limit + 0.005)
+
+
+def test_experiment_warns_of_a_backward_helix(capsys):
+    from petrel_mj import cli
+
+    assert cli.main(["experiment", "helix-rudder", "--set", "main_mass.m=110"]) == 0
+    out = capsys.readouterr().out
+    warning = [line for line in out.splitlines() if line.startswith("warning:")]
+    assert len(warning) == 1 and "backward" in warning[0] and "tail first" in warning[0], out
+    assert cli.main(["experiment", "helix-rudder", "--set", "main_mass.m=110", "--json"]) == 0
+    import json
+
+    assert json.loads(capsys.readouterr().out)["backward"] is True
+    assert cli.main(["experiment", "helix-rudder"]) == 0
+    out = capsys.readouterr().out
+    assert "warning:" not in out and "backward" not in out

@@ -152,10 +152,12 @@ def trim(params: VehicleParams, controls: Mapping[str, float], *, guess=None,
                             ftol=1e-15, gtol=1e-15, max_nfev=2000)
         res = float(np.max(np.abs(_steady_residual(model, sol.x))))
         best = min(best, res)
-        if res < tol and sol.x[0] > 0:
-            return SteadyState.from_attitude(ctl, sol.x[:6], float(sol.x[6]), float(sol.x[7]), res)
-        if res < tol and sol.x[0] < 0:
-            backward = sol.x
+        if res < tol:
+            state = SteadyState.from_attitude(ctl, sol.x[:6], float(sol.x[6]), float(sol.x[7]), res)
+            if state.nu[0] > 0:
+                return state
+            if state.backward:
+                backward = state
         if attempt == 0:
             try:
                 sim = Simulation(params)
@@ -167,14 +169,39 @@ def trim(params: VehicleParams, controls: Mapping[str, float], *, guess=None,
             if not np.all(np.isfinite(end)):
                 break
             x0 = np.concatenate([end[7:13], end[4:6]])
-    given = {k: v for k, v in ctl.items() if v} or "all 0"
+    given = ", ".join(f"{k}={v:g}" for k, v in ctl.items() if v) or "all 0"
     if backward is not None:
-        u, v, w, _p, q, r = backward[:6]
-        raise TrimError(f"no steady forward state for controls {given}: the steady state "
-                        f"found moves backward (u = {u:.3f} m/s, speed {math.hypot(u, v, w):.3f} "
-                        f"m/s, turn rate {math.hypot(q, r):.3f} rad/s); trim solves for forward "
-                        "flight (u > 0) only")
+        raise TrimError(f"no steady forward state for controls {given}: the vehicle settles "
+                        f"into a backward (tail-first) {_motion(backward)}, u = "
+                        f"{backward.nu[0]:.3f} m/s, speed {backward.speed:.3f} m/s, turn rate "
+                        f"{abs(backward.psi_dot):.3f} rad/s; trim solves for forward flight "
+                        f"(u > 0) only{_forward_hint(params, ctl)}")
     raise TrimError(f"no steady forward state for controls {given} (best residual {best:.3g})")
+
+
+def _motion(state: SteadyState) -> str:
+    if state.psi_dot:
+        return "helix"
+    return "sink" if state.climb_rate < 0 else "climb" if state.climb_rate > 0 else "run"
+
+
+def _forward_hint(params: VehicleParams, ctl: Mapping[str, float]) -> str:
+    """Where eq. (12) pitches a glide against its bladder (nose up while heavy, or nose down
+    while light), the pitch-mass shift beyond which it glides nose first; else ''."""
+    d_b = ctl["dB"]
+    if ctl["n"] != 0 or d_b == 0:
+        return ""
+    theta = eq12_glide_pitch(params, d_b, ctl["dlp"])
+    if theta * d_b > 0:  # heavy and nose down, or light and nose up: a forward glide
+        return ""
+    level = eq12_dlp(params, 0.0, d_b)  # the shift at which eq. (12) levels the glide
+    if d_b < 0:
+        return (f"; eq. (12) pitches this heavy vehicle (dB < 0) nose up "
+                f"({math.degrees(theta):+.1f} deg): move the pitch mass forward, dlp > "
+                f"{level:.3f} m, for a forward dive")
+    return (f"; eq. (12) pitches this light vehicle (dB > 0) nose down "
+            f"({math.degrees(theta):+.1f} deg): move the pitch mass aft, dlp < "
+            f"{level:.3f} m, for a forward climb")
 
 
 def glide_controls(params: VehicleParams, path_angle: float, speed: float, *,

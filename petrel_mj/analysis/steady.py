@@ -82,6 +82,16 @@ class SteadyState:
                    0.0 if abs(rate) < STRAIGHT_RATE else rate, climb, v_h)
 
     @property
+    def backward(self) -> bool:
+        """True if the vehicle moves tail first (surge u < 0): a backward glide or helix.
+
+        Every figure below is then that of the backward motion; a turning diameter of a
+        backward helix is not the forward helix a design is meant to fly, and reports
+        flag it (``petrel-mj experiment``, the studies' ``backward`` metric).
+        """
+        return bool(self.nu[0] < 0.0)
+
+    @property
     def speed(self) -> float:
         return float(flow_angles(*self.nu[:3])[0])
 
@@ -125,7 +135,8 @@ class SteadyState:
                 "psi_dot": self.psi_dot, "diameter_m": self.diameter_m, "period_s": self.period_s,
                 "rise_per_turn_m": self.rise_per_turn_m, "climb_rate": self.climb_rate,
                 "horizontal_speed": self.horizontal_speed, "path_angle": self.path_angle,
-                "glide_ratio": self.glide_ratio, "residual": self.residual}
+                "glide_ratio": self.glide_ratio, "residual": self.residual,
+                "backward": self.backward}
 
 
 def pitch_response(t, theta, band: float = 0.02, final_window: float = FINAL_WINDOW) -> dict:

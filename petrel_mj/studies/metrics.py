@@ -36,6 +36,8 @@ Metric definitions (see :data:`METRICS` for units):
 
 - turning_diameter = 2 V_h / |psi_dot| (inf on a straight path, |psi_dot| < 1e-9 rad/s);
   turn_period = 2 pi / |psi_dot|; rise_per_turn = climb rate * turn_period.
+  backward = 1 when the steady state moves tail first (surge u < 0): its turning figures
+  are then a backward helix's (:attr:`petrel_mj.analysis.steady.SteadyState.backward`).
 - glide_speed = speed through the water; glide_ratio = V_h / |climb rate|.
 - pitch_overshoot = 100 (|peak| - |final|) / |final| (>= 0), final = mean pitch of the
   last 10 % of the run, peak = the largest pitch on the side of the final value;
@@ -111,6 +113,7 @@ _SOLVED = frozenset({"glide", "eq12"})
 
 METRICS: dict[str, MetricInfo] = {
     "turning_diameter": MetricInfo("m", "2 V_h / |psi_dot| of the steady helix", _STEADY | {"task"}),
+    "backward": MetricInfo("-", "1 if the steady state moves tail first (u < 0), else 0", _STEADY),
     "turn_period": MetricInfo("s", "time for one full turn", _STEADY | {"task"}),
     "rise_per_turn": MetricInfo("m", "height change per full turn", _STEADY | {"task"}),
     "glide_speed": MetricInfo("m/s", "speed through the water", _STEADY | {"task"}),
@@ -303,7 +306,7 @@ def steady_state_metrics(params, st: SteadyState, power,
     ctl = st.controls
     out = {
         "turning_diameter": st.diameter_m, "turn_period": st.period_s,
-        "rise_per_turn": st.rise_per_turn_m,
+        "rise_per_turn": st.rise_per_turn_m, "backward": 1.0 if st.backward else 0.0,
         "glide_speed": st.speed, "horizontal_speed": st.horizontal_speed,
         "climb_rate": st.climb_rate, "glide_ratio": st.glide_ratio,
         "path_angle": math.degrees(st.path_angle),
