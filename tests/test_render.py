@@ -339,7 +339,12 @@ else:
 
 
 def test_real_egl_failure_tries_osmesa():
-    """EGL made to fail for real (no glvnd vendor file): the OSMesa attempt must be genuine."""
+    """EGL made to fail for real (no glvnd vendor file): the OSMesa fallback must render.
+
+    It needs libOSMesa, an optional system package (``.ci/run`` installs it)."""
+    if not ctypes.util.find_library("OSMesa"):
+        pytest.skip("libOSMesa is not installed (Debian package libosmesa6): "
+                    "no OSMesa fallback to test")
     env = {**os.environ, "MUJOCO_GL": "egl",
            "__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent/petrel_no_egl_vendor.json"}
     env.pop("PYOPENGL_PLATFORM", None)
@@ -348,14 +353,8 @@ def test_real_egl_failure_tries_osmesa():
     text = out.stdout + out.stderr
     if text.startswith("OK") and "rendering with MUJOCO_GL=egl" in text:
         pytest.skip("could not make EGL fail in a subprocess")
-    if text.startswith("OK"):
-        assert "rendering with MUJOCO_GL=osmesa" in text and "egl:" in text, text
-        return  # the fallback worked
-    if ctypes.util.find_library("OSMesa"):
-        pytest.fail(f"libOSMesa is installed but the fallback failed: {text}")
-    assert "ERROR" in text, text
-    osmesa_part = text.split("osmesa:", 1)[1]
-    assert "PYOPENGL_PLATFORM" not in osmesa_part, text
+    assert text.startswith("OK"), f"libOSMesa is installed but the fallback failed: {text}"
+    assert "rendering with MUJOCO_GL=osmesa" in text and "egl:" in text, text
 
 
 # ---------------------------------------------------------------------------------------
