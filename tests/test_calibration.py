@@ -254,6 +254,29 @@ def test_log_or_file_not_both(tmp_path, capsys):
     assert "not both" in _one_error_line(capsys)
 
 
+def test_the_readme_command_on_the_sample_log(tmp_path, capsys, monkeypatch):
+    """The README's command on docs/trial_log.csv (copied, with the command run where it
+    is, so nothing lands in the checkout) recovers the coefficients the log was made with."""
+    import re
+    import shlex
+    import shutil
+
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    found = re.findall(r"`(petrel-mj calibrate --log docs/trial_log\.csv[^`]*)`", readme)
+    assert len(found) == 1, found
+    argv = shlex.split(found[0])
+    (tmp_path / "docs").mkdir()
+    shutil.copy(ROOT / "docs" / "trial_log.csv", tmp_path / "docs" / "trial_log.csv")
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(argv[1:]) == 0, capsys.readouterr().err
+    out = tmp_path / argv[argv.index("--output") + 1]
+    fitted = load(out)
+    for key, truth in TRUTH.items():
+        section, name = key.split(".")
+        assert fitted.raw[section][name]["value"] == pytest.approx(truth, rel=1e-3), key
+    assert "recovers both within 0.1 %" in " ".join(readme.split())
+
+
 def test_a_log_is_read_in_memory_bounded_by_its_floats(tmp_path):
     """20,000 rows of 13 numbers: the reader's peak allocation stays under twice the file
     (its floats and their copy), not the text and its fields (about 12 times the file)."""
