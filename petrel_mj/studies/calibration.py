@@ -241,6 +241,11 @@ def parse_assignments(texts, what: str, number: bool = False) -> dict[str, Any]:
             out[key] = yaml.load(value, Loader=S._Loader)
         except yaml.YAMLError:
             raise CalibrationError(f"{what}: '{text}': {value!r} is not a YAML value") from None
+        except ValueError as exc:  # Python's limit on the length of an integer
+            if "digits" not in str(exc):
+                raise
+            raise CalibrationError(f"{what}: '{key}': an integer of {len(value.strip())} digits "
+                                   f"is too long") from None
     return out
 
 
