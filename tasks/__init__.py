@@ -41,6 +41,17 @@ def task_options(name: str) -> dict:
             if k not in _NOT_OPTIONS}
 
 
+def _shown(value) -> str:
+    """``repr(value)``, or its digit count for an integer too long to print."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10 ** 30:
+        try:
+            digits = str(len(str(abs(value))))
+        except ValueError:  # past Python's int-to-text limit
+            digits = f"about {int(abs(value).bit_length() * math.log10(2)) + 1}"
+        return f"an integer of {digits} digits"
+    return repr(value)
+
+
 def check_task_kwargs(name: str, kwargs: dict) -> dict:
     """``kwargs`` if each is an option of task ``name`` with a value of its type (a bool for a
     bool option, a finite number for a number, a list for a path, one of its values for
@@ -66,8 +77,10 @@ def check_task_kwargs(name: str, kwargs: dict) -> dict:
         if kind is bool:
             ok = isinstance(value, bool)
         elif kind in (int, float):
+            # an integer too long for a float is not finite either (OverflowError)
             ok = (isinstance(value, (int, float)) and not isinstance(value, bool)
-                  and math.isfinite(value))
+                  and (isinstance(value, int) and abs(value) < 2 ** 1024
+                       or isinstance(value, float) and math.isfinite(value)))
         elif kind in (list, tuple):
             ok = isinstance(value, (list, tuple))
         else:
@@ -75,7 +88,8 @@ def check_task_kwargs(name: str, kwargs: dict) -> dict:
         if not ok:
             want = {bool: "true or false", int: "a finite number", float: "a finite number",
                     list: "a list", tuple: "a list"}.get(kind, "a value")
-            raise ValueError(f"task '{name}' option '{key}' must be {want}, got {value!r}")
+            raise ValueError(f"task '{name}' option '{key}' must be {want}, got "
+                             f"{_shown(value)}")
     return kwargs
 
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 import collections
 import copy
 import math
+import numbers
 from typing import Any
 
 import numpy as np
@@ -29,10 +30,11 @@ from dm_control.utils import containers, rewards
 from dm_env import specs
 
 from petrel_mj import frames, paper
-from petrel_mj.environment import Environment
+from petrel_mj.environment import MAX_DEPTH, Environment
 from petrel_mj.params import CONTROL_NAMES, VehicleParams, load as load_vehicle
 from petrel_mj.tasks.physics import Physics
 from petrel_mj.tasks.sensors import NavigationSensors, check_mode
+from petrel_mj.yaml_input import number
 
 SUITE = containers.TaggedTasks()
 #: the classes of the tasks that live in a module of their own and register themselves in
@@ -52,6 +54,42 @@ def _vehicle(vehicle) -> VehicleParams:
     if isinstance(vehicle, VehicleParams):
         return vehicle
     return load_vehicle(vehicle)
+
+
+class OptionRange:
+    """The values a numeric task option takes: ``low`` to ``high`` in ``unit``, each end
+    open or closed; ``shown`` writes the range for an error message when its ends read
+    better as words (pi/2)."""
+
+    def __init__(self, low, high, unit, *, open_low=True, open_high=False, shown=None):
+        self.low, self.high, self.unit = float(low), float(high), unit
+        self.open_low, self.open_high = open_low, open_high
+        self.shown = shown or (f"{'(' if open_low else '['}{number(low)}, {number(high)}"
+                               f"{')' if open_high else ']'} {unit}")
+
+    def __contains__(self, x) -> bool:
+        above = x > self.low if self.open_low else x >= self.low
+        below = x < self.high if self.open_high else x <= self.high
+        return above and below  # NaN: neither
+
+    def check(self, owner: str, key: str, value) -> None:
+        """ValueError naming ``owner``'s option ``key``, its value and this range."""
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            raise ValueError(f"{owner}: option '{key}' must be a finite number in "
+                             f"{self.shown}, got {value!r}")
+        try:
+            x = float(value)
+        except OverflowError:  # an integer past 1e308
+            x = math.copysign(math.inf, value)
+        if x not in self:
+            raise ValueError(f"{owner}: option '{key}' = {number(value)} {self.unit} is "
+                             f"outside its range {self.shown}")
+
+
+#: a depth below the free surface, m (positive down)
+DEPTH_RANGE = OptionRange(0.0, MAX_DEPTH, "m")
+#: a turning diameter, m: up to 10 km, far wider than any of the paper's turns
+DIAMETER_RANGE = OptionRange(0.0, 1e4, "m")
 
 
 def wrap_angle(a):
@@ -112,6 +150,9 @@ class PetrelTask(base.Task):
     control_timestep: float = 1.0  # s
     time_limit: float = 100.0  # s
     defaults: dict[str, Any] = {}
+    #: the ranges of a task's numeric options (checked unless the option is None: drawn at
+    #: random); an option out of its range raises ValueError naming it
+    option_ranges: dict[str, OptionRange] = {}
     COMMON_DEFAULTS: dict[str, Any] = {"sensors": "true"}
 
     def __init__(self, params: VehicleParams, random=None, **config):
@@ -121,6 +162,9 @@ class PetrelTask(base.Task):
             raise ValueError(f"{type(self).__name__}: unknown option(s) {unknown} "
                              f"(valid: {sorted(defaults)})")
         self.config = {**defaults, **config}
+        for key, allowed in self.option_ranges.items():
+            if self.config[key] is not None:
+                allowed.check(type(self).__name__, key, self.config[key])
         check_mode(self.config["sensors"])
         self._sensors = None  # the episode's NavigationSensors (sensors="realistic")
         self.params = params
@@ -241,6 +285,8 @@ class PitchStep(PetrelTask):
     control_timestep = 0.2
     time_limit = 60.0
     defaults = {"wings": True, "target_pitch": None, "rpm": _THRUST_RPM}
+    option_ranges = {"target_pitch": OptionRange(-math.pi / 2, math.pi / 2, "rad",
+                                                 open_high=True, shown="(-pi/2, pi/2) rad")}
 
     def fixed_controls(self, physics):
         return {"n": self.config["rpm"] / 60.0}
@@ -272,6 +318,7 @@ class _TurningTask(PetrelTask):
     """Shared by the helices and the turning circle: an on-line turn estimator."""
 
     estimator_tau = 60.0
+    option_ranges = {"target_diameter": DIAMETER_RANGE}
 
     def reset_task_state(self, physics):
         self.estimator = TurnEstimator(tau=self.estimator_tau)
@@ -356,6 +403,12 @@ class Profile(PetrelTask):
     # the climb turns 1 m down: at the free surface a climbing glider floats nose-up with its
     # centre of buoyancy about 0.8 m down (its nose out of the water)
     defaults = {"bottom": _PROFILE_DEPTH, "surface": 1.0}
+    option_ranges = {"bottom": DEPTH_RANGE, "surface": OptionRange(0.0, MAX_DEPTH, "m",
+                                                                   open_low=False)}
+
+    def __init__(self, params, random=None, **config):
+        super().__init__(params, random=random, **config)
+        _below_surface(self, "bottom")
 
     def get_observation(self, physics):
         obs = self.common_observations(physics)
@@ -371,6 +424,15 @@ class Profile(PetrelTask):
         return moving * in_band
 
 
+def _below_surface(task: PetrelTask, key: str) -> None:
+    """A saw-tooth turns at ``surface`` on the way up: ``key``, where it turns on the way
+    down, must lie deeper."""
+    if not task.config[key] > task.config["surface"]:
+        raise ValueError(f"{type(task).__name__}: option '{key}' = {number(task.config[key])} m "
+                         f"must lie below 'surface' ({number(task.config['surface'])} m), "
+                         f"where the climb turns")
+
+
 # ------------------------------------------------------------------------------ depth_hold
 class DepthHold(PetrelTask):
     """Fig. 8: thrust mode at about 1 m/s, hold ``target_depth`` m with the elevators."""
@@ -379,6 +441,7 @@ class DepthHold(PetrelTask):
     control_timestep = 0.2
     time_limit = 300.0
     defaults = {"target_depth": _LAKE_DEPTH, "propeller_speed": 6.8}
+    option_ranges = {"target_depth": DEPTH_RANGE}
 
     def fixed_controls(self, physics):
         return {"n": self.config["propeller_speed"]}
@@ -487,6 +550,13 @@ class ModeSwitch(PetrelTask):
     control_timestep = 0.5
     time_limit = 1200.0
     defaults = {"glide_depth": 30.0, "leg_length": 200.0, "surface": 1.0}
+    #: the level leg: up to 100 km, far more than one episode's time limit lets it fly
+    option_ranges = {"glide_depth": DEPTH_RANGE, "leg_length": OptionRange(0.0, 1e5, "m"),
+                     "surface": OptionRange(0.0, MAX_DEPTH, "m", open_low=False)}
+
+    def __init__(self, params, random=None, **config):
+        super().__init__(params, random=random, **config)
+        _below_surface(self, "glide_depth")
 
     def reset_task_state(self, physics):
         self.leg = 0
