@@ -318,9 +318,6 @@ def test_a_store_killed_mid_write_is_still_accepted(good_store, tmp_path):
 
 
 # -------------------------------------------------------------- item 12: temporary files
-CLI = [sys.executable, "-m", "petrel_mj.cli"]
-
-
 def _wait_for(predicate, timeout=30.0, every=0.02):
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
@@ -335,39 +332,51 @@ def _others(directory, keep=()):
     return sorted(p.name for p in Path(directory).iterdir() if p.name not in keep)
 
 
-def _start_long_simulate(out: Path):
-    """Start a long ``simulate`` and wait for the temporary file of its output. The command
-    first probes the directory by creating and at once removing a temporary of the same
-    naming; only a temporary still there 50 ms later is the output's."""
-    proc = subprocess.Popen(CLI + ["simulate", "--duration", "5000", "--output", str(out)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+# The command line's ``simulate``, with its progress bar replaced by one that says on stdout
+# when the simulation has begun and then holds the run there: the test signals a process
+# that is, for certain, inside the atomic write of its output (no fixed sleep, no race with a
+# simulation that finishes first).
+_PARKED_SIMULATE = textwrap.dedent("""
+    import sys, time
+    from petrel_mj import cli
 
-    def lasting():
-        if proc.poll() is not None:
-            return ["exited"]
-        seen = _others(out.parent)
-        if seen:
-            time.sleep(0.05)
-            if _others(out.parent) != seen:
-                return []
-        return seen
+    class Parked:
+        def update(self, n=1):
+            print("simulating", flush=True)
+            while True:  # a signal's handler runs between these sleeps
+                time.sleep(0.01)
 
-    temps = _wait_for(lasting)
-    assert temps and temps != ["exited"], proc.stderr.read().decode()[-2000:]
-    assert all(t.startswith(f".{out.name}.") for t in temps), temps
+        def close(self):
+            pass
+
+    cli._progress = lambda *args, **kwargs: Parked()
+    sys.exit(cli.main(sys.argv[1:]))
+    """)
+
+
+def _start_parked_simulate(out: Path):
+    """Start ``simulate --output out``, wait until it is inside the simulation (its line on
+    stdout), and return the process and the temporary files in out's directory then."""
+    proc = subprocess.Popen([sys.executable, "-c", _PARKED_SIMULATE, "simulate", "--duration", "5000",
+                             "--output", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    line = proc.stdout.readline()
+    assert line.strip() == b"simulating", (line, proc.stderr.read().decode()[-2000:])
+    temps = _others(out.parent)
+    assert len(temps) == 1 and temps[0].startswith(f".{out.name}."), temps
     return proc, temps
 
 
+@pytest.mark.timeout(300)
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
 def test_sigterm_and_sighup_remove_the_temporary_file(tmp_path, sig):
     d = tmp_path / "out"
     d.mkdir()
     out = d / "keep.csv"
-    proc, temps = _start_long_simulate(out)
-    time.sleep(0.3)  # well inside the simulation
-    os.kill(proc.pid, sig)
+    proc, temps = _start_parked_simulate(out)
     try:
-        rc = proc.wait(timeout=20)
+        os.kill(proc.pid, sig)
+        rc = proc.wait(timeout=60)
     finally:
         with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)
@@ -377,10 +386,11 @@ def test_sigterm_and_sighup_remove_the_temporary_file(tmp_path, sig):
     assert re.fullmatch(rf"\.keep\.csv\.petrel-{proc.pid}-\w+\.tmp", temps[0]), temps
 
 
+@pytest.mark.timeout(300)
 def test_stale_temporaries_after_sigkill_go_on_the_next_run(tmp_path):
     d = tmp_path / "out"
     d.mkdir()
-    proc, temps = _start_long_simulate(d / "keep.csv")
+    proc, temps = _start_parked_simulate(d / "keep.csv")
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     assert _others(d) == temps  # SIGKILL cannot be handled: it stays ...
