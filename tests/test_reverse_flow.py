@@ -19,7 +19,6 @@ import importlib.util
 import itertools
 import math
 import sys
-import time
 from pathlib import Path
 
 import mujoco
@@ -256,9 +255,10 @@ def test_reference_agrees_with_mujoco_astern():
         sim = Simulation(integrator=integrator, timestep=0.02)
         sim.reset(ASTERN)
         mj[integrator] = sim.run(400.0)
-    start = time.perf_counter()
-    ref = ReferenceModel(controls=ASTERN).simulate(400.0)
-    assert time.perf_counter() - start < 30.0
+    # the solver's effort, counted: 400 s astern take about 13,000 right-hand-side
+    # evaluations (32 a second); a crawl runs past 50 a second and stops with
+    # ReferenceSolverError
+    ref = ReferenceModel(controls=ASTERN).simulate(400.0, max_evaluations=20_000)
     tail = slice(-100, None)
     u, v, w, p, q, r = ref[tail, 7:13].mean(axis=0)
     assert u < -0.2 and abs(q) > 0.5  # the steady reverse turn

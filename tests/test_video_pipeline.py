@@ -107,13 +107,36 @@ def test_frame_feed_raises_the_writer_error():
     assert writer.frames == [0, 1, 2]
 
 
+class _HeldWriter(_Writer):
+    """A writer whose first frame is held inside add_image until ``release`` is set."""
+
+    def __init__(self):
+        super().__init__()
+        self.writing, self.release = threading.Event(), threading.Event()
+
+    def add_image(self, frame):
+        self.writing.set()
+        assert self.release.wait(timeout=60), "never released"
+        super().add_image(frame)
+
+
 def test_frame_feed_abandon_drops_waiting_frames():
-    writer = _Writer(delay=0.05)
+    """Frames still queued when the video is abandoned are never written: the writer holds
+    frame 0 while frames 1 to 3 wait, and is released only once abandon has begun (events,
+    not a writer's delay against the test's own speed)."""
+    writer = _HeldWriter()
     feed = video._FrameFeed(writer, depth=4)
     for i in range(4):
         feed.add(i)
-    feed.abandon()
-    assert not feed._thread.is_alive() and len(writer.frames) < 4
+    assert writer.writing.wait(timeout=60)
+    stopper = threading.Thread(target=feed.abandon)
+    stopper.start()
+    while not feed._skip:  # abandon has marked the waiting frames to be dropped
+        stopper.join(timeout=0.01)
+    writer.release.set()
+    stopper.join(timeout=60)
+    assert not stopper.is_alive() and not feed._thread.is_alive()
+    assert writer.frames == [0]
 
 
 def test_render_overlaps_encoding(tmp_path, monkeypatch):
