@@ -1,8 +1,16 @@
 """Baseline controllers that solve each task, and an episode runner.
 
-Controllers read the vehicle state through the task's ``Physics`` getters (full
-state feedback, as an on-board estimator would give) and return the action vector
-in the task's ``actuated`` order. Each keeps the numbers its task is judged by
+Controllers act on what the task's sensors give: the observation of the timestep they are
+called with (:class:`Reading`: depth, roll and pitch, heading, body velocities). With the
+tasks' ``sensors="true"`` that is the true state; with ``sensors="realistic"`` the noisy,
+biased, sampled readings of :mod:`petrel_mj.tasks.sensors`, and the waypoint controller's
+position is dead reckoning from them (:class:`~petrel_mj.tasks.transit.DeadReckoning`).
+They return the action vector in the task's ``actuated`` order. The task's own state that
+is no sensor's (its targets, path, the mode switch's leg) comes from the task; the true
+state is read only for what the metrics are judged on (``record``'s log, the depths of the
+profile's turns, the transit's deepest point, largest cross-track and surfacings), never
+for an action. The baselines of pitch_step and turning_circle, and :class:`HelixReplay`,
+hold the paper's controls and read nothing. Each keeps the numbers its task is judged by
 (``metrics()``), next to the paper's figure where the paper has one.
 """
 from __future__ import annotations
@@ -11,16 +19,16 @@ import math
 
 import numpy as np
 
-from petrel_mj import paper
+from petrel_mj import frames, paper
 from petrel_mj.analysis.equilibrium import eq11_speed
 from petrel_mj.analysis.experiments import EXPERIMENTS
 from petrel_mj.analysis.steady import pitch_response
 from petrel_mj.engine.model import actuator_rates
 from petrel_mj.params import bladder_dB, mass_properties
 from petrel_mj.tasks.sensors import SURFACE_DEPTH
-from petrel_mj.tasks.suite import (DepthHold, Helix, ModeSwitch, PitchStep, Profile, TurnEstimator,
+from petrel_mj.tasks.suite import (DepthHold, Helix, ModeSwitch, PitchStep, Profile,
                                    TurningCircle, Waypoint, horizontal, wrap_angle)
-from petrel_mj.tasks.transit import Transit
+from petrel_mj.tasks.transit import DeadReckoning, Transit
 
 
 def pitch_feedforward(params, theta, speed):
@@ -36,6 +44,42 @@ def pitch_feedforward(params, theta, speed):
     qd = 0.5 * params.rho * speed ** 2 * params.S
     authority = qd * params.L * (c["Ndh"] - c["Na"] * c["Ydh"] / c["Ya"])
     return restoring * math.sin(theta) / authority
+
+
+class Reading:
+    """The vehicle state in an observation (the task's ``common_observations``): ``depth``
+    (m), ``angles`` (roll, pitch, heading; rad), ``nu`` (u, v, w, p, q, r; m/s, rad/s).
+
+    With ``sensors="realistic"`` the velocities are the DVL's (over ground in bottom lock,
+    through the water in water track) and the rates the AHRS's gyros.
+    """
+
+    def __init__(self, observation):
+        self.depth = float(observation["depth"][0])
+        roll, pitch = (float(a) for a in observation["roll_pitch"])
+        c, s = observation["heading"]
+        self.angles = np.array([roll, pitch, math.atan2(s, c)])
+        self.nu = np.asarray(observation["body_velocities"], dtype=float)
+
+    @property
+    def heading(self) -> float:
+        return float(self.angles[2])
+
+    def speed(self) -> float:
+        """|(u, v, w)|, m/s."""
+        return float(np.linalg.norm(self.nu[:3]))
+
+    def earth_velocity(self) -> np.ndarray:
+        """(xi_dot, eta_dot, zeta_dot), m/s: (u, v, w) rotated into earth axes."""
+        return frames.cardan_matrix(*self.angles) @ self.nu[:3]
+
+    def turn(self):
+        """(psi_dot rad/s, horizontal speed m/s, eta_dot m/s), as
+        :meth:`~petrel_mj.tasks.suite.TurnEstimator.instant` gives them from the state."""
+        phi, theta, _psi = self.angles
+        psi_dot = frames.cardan_rates(phi, theta, 0.0, self.nu[4], self.nu[5])[2]
+        xi_dot, eta_dot, zeta_dot = self.earth_velocity()
+        return psi_dot, math.hypot(xi_dot, zeta_dot), eta_dot
 
 
 class Controller:
@@ -93,7 +137,11 @@ class PitchStepBaseline(Controller):
 class HelixBaseline(Controller):
     """Turn-rate control: feedforward from a linear steering gain plus integral action.
 
-    The commanded turn rate is 2 V_h / D_target from the measured horizontal speed.
+    The commanded turn rate is 2 V_h / D_target from the observation's horizontal speed
+    (:meth:`Reading.turn`). The integral adds, per control step, the commanded turn
+    (command x dt) less the heading change since the last step: a sum of heading changes
+    telescopes, so the AHRS's heading noise enters it once, not once per step as a gyro
+    rate's would (0.05 rad/s of rate noise against the roll helix's 0.001 rad/s).
     """
 
     GAINS = {"rudder": (29.0, 100.0), "roll": (570.0, 400.0)}  # (s, integral time s)
@@ -101,19 +149,22 @@ class HelixBaseline(Controller):
     def reset(self):
         super().reset()
         self.integral = 0.0
+        self.last_heading = None
 
     def __call__(self, timestep):
         self.record()
-        p = self.physics
-        psi_dot, v_h, _ = TurnEstimator.instant(p)
+        reading = Reading(timestep.observation)
+        _psi_dot, v_h, _ = reading.turn()
         k, ti = self.GAINS[self.task.steer]
         dt = self.task.control_timestep
         command = 2.0 * v_h / self.task.target_diameter
-        error = command - psi_dot
         (lo,), (hi,) = self.task.action_bounds
-        out = k * (command + self.integral / ti)
-        if lo < out < hi or (out >= hi and error < 0) or (out <= lo and error > 0):
-            self.integral += error * dt  # no wind-up at the limits
+        if self.last_heading is not None:
+            error = command * dt - wrap_angle(reading.heading - self.last_heading)
+            out = k * (command + self.integral / ti)
+            if lo < out < hi or (out >= hi and error < 0) or (out <= lo and error > 0):
+                self.integral += error  # no wind-up at the limits
+        self.last_heading = reading.heading
         return np.array([np.clip(k * (command + self.integral / ti), lo, hi)])
 
     def metrics(self):
@@ -185,18 +236,18 @@ class ProfileBaseline(Controller):
     def reset(self):
         super().reset()
         self.diving = True
-        self.turns = []  # (time s, depth m, "bottom"|"surface")
+        self.turns = []  # (time s, true depth m, "bottom"|"surface")
 
     def __call__(self, timestep):
         self.record()
         p = self.physics
-        depth = p.depth()
+        depth = Reading(timestep.observation).depth  # the depth sensor's
         if self.diving and depth >= self.task.config["bottom"]:
             self.diving = False
-            self.turns.append((p.data.time, depth, "bottom"))
+            self.turns.append((p.data.time, p.depth(), "bottom"))
         elif not self.diving and depth <= self.task.config["surface"]:
             self.diving = True
-            self.turns.append((p.data.time, depth, "surface"))
+            self.turns.append((p.data.time, p.depth(), "surface"))
         if self.diving:
             return np.array([-self.delta_b, self.shift])
         return np.array([self.delta_b, -self.shift])
@@ -220,21 +271,21 @@ class DepthLaw:
     """Depth keeping on the elevator: depth error -> pitch command -> elevator (cascade).
 
     Outer loop: theta_cmd = -clip(kz (z_target - z) + kv eta_dot, theta_max); inner loop:
-    dh = feedforward(theta_cmd) + k_theta (theta_cmd - theta) - k_r r.
+    dh = feedforward(theta_cmd) + k_theta (theta_cmd - theta) - k_r r, on a :class:`Reading`.
     """
 
     def __init__(self, params, target, kz=0.08, kv=0.6, theta_max=0.35, k_theta=1.0, k_r=2.0):
         self.params, self.target = params, target
         self.kz, self.kv, self.theta_max, self.k_theta, self.k_r = kz, kv, theta_max, k_theta, k_r
 
-    def __call__(self, physics):
-        depth = physics.depth()
-        eta_dot = physics.earth_velocity()[1]
-        theta = physics.cardan_angles()[1]
-        r = physics.body_velocities()[5]
+    def __call__(self, reading: Reading):
+        depth = reading.depth
+        eta_dot = reading.earth_velocity()[1]
+        theta = reading.angles[1]
+        r = reading.nu[5]
         theta_cmd = -float(np.clip(self.kz * (self.target - depth) + self.kv * eta_dot,
                                    -self.theta_max, self.theta_max))
-        speed = max(physics.speed(), 0.3)
+        speed = max(reading.speed(), 0.3)
         dh = pitch_feedforward(self.params, theta_cmd, speed)
         return dh + self.k_theta * (theta_cmd - theta) - self.k_r * r
 
@@ -249,7 +300,7 @@ class DepthHoldBaseline(Controller):
     def __call__(self, timestep):
         self.record()
         (lo,), (hi,) = self.task.action_bounds
-        return np.array([np.clip(self.law(self.physics), lo, hi)])
+        return np.array([np.clip(self.law(Reading(timestep.observation)), lo, hi)])
 
     def metrics(self, settle=0.5):
         log = np.array(self.log)
@@ -265,7 +316,13 @@ class DepthHoldBaseline(Controller):
 
 
 class WaypointBaseline(Controller):
-    """Line-of-sight guidance on the active leg, PD heading control on the rudder (1 Hz)."""
+    """Line-of-sight guidance on the active leg, PD heading control on the rudder (1 Hz).
+
+    Heading and turn rate are the observation's (:class:`Reading`); the position is the
+    true one with ``sensors="true"`` (the true state, which the observation has no entry
+    for) and :class:`~petrel_mj.tasks.transit.DeadReckoning` on the readings (GPS fixes at
+    the surface, the DVL and AHRS in between) with ``sensors="realistic"``.
+    """
 
     def __init__(self, env, lookahead=15.0, accept=8.0, k_psi=1.5, k_r=2.0):
         super().__init__(env)
@@ -274,12 +331,21 @@ class WaypointBaseline(Controller):
     def reset(self):
         super().reset()
         self.leg = 0
+        self.navigation = DeadReckoning()  # the launch point of every task: the origin
+
+    def position(self, observation) -> np.ndarray:
+        """Plan-view (x, y) of the vehicle, m: dead reckoning where the observation has
+        the realistic sensors' GPS, else the true position."""
+        if "gps" in observation:
+            self.navigation.update(float(self.physics.data.time), observation)
+            return self.navigation.position
+        return horizontal(self.physics.position())
 
     def __call__(self, timestep):
         self.record()
-        p = self.physics
+        reading = Reading(timestep.observation)
         path = self.task.path
-        pos = horizontal(p.position())
+        pos = self.position(timestep.observation)
         while self.leg < len(path) - 2 and (
                 np.linalg.norm(path[self.leg + 1] - pos) < self.accept
                 or np.dot(pos - path[self.leg + 1], path[self.leg + 1] - path[self.leg]) > 0):
@@ -289,8 +355,8 @@ class WaypointBaseline(Controller):
         gamma = math.atan2(d[1], d[0])
         e = (-(pos[0] - a[0]) * d[1] + (pos[1] - a[1]) * d[0]) / np.linalg.norm(d)
         psi_d = gamma - math.atan2(e, self.lookahead)
-        psi_dot = TurnEstimator.instant(p)[0]
-        dv = self.k_psi * wrap_angle(psi_d - p.heading()) - self.k_r * psi_dot
+        psi_dot = reading.turn()[0]
+        dv = self.k_psi * wrap_angle(psi_d - reading.heading) - self.k_r * psi_dot
         return np.array([np.clip(dv, *(b[0] for b in self.task.action_bounds))])
 
     def metrics(self):
@@ -320,7 +386,8 @@ class ModeSwitchBaseline(Controller):
         if leg == 0:
             return np.array([-self.delta_b, self.shift, 0.0, 0.0, 0.0, 0.0])
         if leg == 1:
-            dh = float(np.clip(self.law(self.physics), -math.pi / 4, math.pi / 4))
+            dh = float(np.clip(self.law(Reading(timestep.observation)), -math.pi / 4,
+                               math.pi / 4))
             return np.array([0.0, 0.0, 0.0, self.thrust_n, dh, 0.0])
         return np.array([self.delta_b, -self.shift, 0.0, 0.0, 0.0, 0.0])
 
@@ -338,7 +405,7 @@ class TransitBaseline(Controller):
     ``current``, ``heading``, ``depth``, ``surfaced``): the true state with
     ``sensors="true"``; the GPS fix + dead reckoning, the current estimated from successive
     fixes and the sensors' heading and depth with ``sensors="realistic"``. The thrust depth
-    law reads the full state, as :class:`DepthHoldBaseline` does.
+    law reads the observation's :class:`Reading`, as :class:`DepthHoldBaseline` does.
 
     Heading: steer the velocity over ground at the active waypoint. Desired heading =
     bearing - crab, crab = asin(c_perp / V) clipped to +-``max_crab`` rad, c_perp the
@@ -456,7 +523,7 @@ class TransitBaseline(Controller):
             if obs["surfaced"][0] > 0.5:
                 self.want_fix = False
         self.law.target = 0.0 if self.want_fix else self.cruise_depth
-        dh = float(np.clip(self.law(self.physics), -math.pi / 4, math.pi / 4))
+        dh = float(np.clip(self.law(Reading(obs)), -math.pi / 4, math.pi / 4))
         return np.array([0.0, 0.0, 0.0, self.cruise_n, dh, dv])
 
     def __call__(self, timestep):
@@ -474,7 +541,7 @@ class TransitBaseline(Controller):
             rate = wrap_angle(heading - self.last_heading) / dt  # gyro is too noisy for k_r
             self.turn_rate += min(1.0, dt / 3.0) * (rate - self.turn_rate)
         self.last_heading = heading
-        true_depth = self.physics.depth()
+        true_depth = self.physics.depth()  # for the metrics only, never for an action
         self.max_depth = max(self.max_depth, true_depth)
         self.max_cross_track = max(self.max_cross_track, abs(task.cross_track(self.physics)))
         if obs["surfaced"][0] > 0.5 and self.deep:
