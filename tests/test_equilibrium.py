@@ -35,6 +35,41 @@ def test_trim_matches_the_simulated_steady_state(params, name):
         assert math.isinf(state.diameter_m) and state.psi_dot == 0.0
 
 
+def _worst_trim_gap(params, timestep) -> float:
+    """The largest relative gap between trim and simulated steady state over both helices
+    and the thrust run, every quantity of the test above (a straight run's v and alpha are
+    zero on both sides and are left out)."""
+    worst = 0.0
+    for name in ("helix-roll", "helix-rudder", "thrust-800rpm"):
+        exp = EXPERIMENTS[name]
+        trim = eq.trim(params, exp.controls).as_dict()
+        sim = run_experiment(name, timestep=timestep)[1]
+        keys = ["u", "speed"] + (["v", "alpha", "w", "q", "diameter_m", "period_s",
+                                  "rise_per_turn_m", "beta"] if exp.helix else [])
+        worst = max([worst] + [abs(trim[k] - sim[k]) / abs(sim[k]) for k in keys])
+    return worst
+
+
+def test_the_readme_quotes_the_trim_agreement(params):
+    """The README's "within X % of the simulated steady state ... at the default dt, Y % at
+    dt = 0.02 s" is what the two runs measure, to the digits it prints."""
+    import re
+    from pathlib import Path
+
+    from petrel_mj.engine.model import DEFAULT_TIMESTEP
+
+    readme = " ".join((Path(__file__).resolve().parents[1] / "README.md").read_text("utf-8").split())
+    found = re.search(r"within ([0-9.]+) % of the simulated steady state for both helices and "
+                      r"the thrust run at the default dt = ([0-9.]+) s, ([0-9.]+) % at dt = "
+                      r"([0-9.]+) s", readme)
+    assert found, "the README's sentence on the trim's agreement is missing"
+    default_pct, default_dt, fine_pct, fine_dt = found.groups()
+    assert float(default_dt) == DEFAULT_TIMESTEP
+    for pct, dt in ((default_pct, None), (fine_pct, float(fine_dt))):
+        measured = 100 * _worst_trim_gap(params, dt)
+        assert f"{measured:.{len(pct.split('.')[1])}f}" == pct, (dt, measured, pct)
+
+
 def test_straight_glide_trim_is_eq12_exactly(params):
     """A straight glide has no rotation: eqs. (10) to (12) are then exact, not approximations."""
     for d_b, dlp in ((-5.0, 0.05), (3.0, -0.1), (7.0, 0.0)):

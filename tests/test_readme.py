@@ -101,3 +101,63 @@ def test_the_rollout_example_flies_forward():
     for member in scope["rows"]:
         state = SteadyState.from_rows(member, {})
         assert not state.backward and state.nu[0] > 0, state.nu
+
+
+def _results_row(experiment: str) -> list[str]:
+    """The cells of the row of ``experiment`` in the README's table of results."""
+    line = next(line for line in README.splitlines() if line.startswith(f"| {experiment} |"))
+    return [cell.strip() for cell in line.strip("|").split("|")]
+
+
+def test_the_fig7_row_is_what_the_figure_measures(tmp_path):
+    """The model's Fig. 7 numbers in the README are those `petrel-mj figures` prints in the
+    lake profile figure's box (its 600 s run), to the digits the README gives."""
+    from petrel_mj.outputs import figures
+
+    _path, m = figures.fig7_profile(tmp_path)
+    time, speed, pitch = _results_row("Fig. 7, lake profile")[-1].split(", ")
+    assert time == f"{m['time_to_bottom_s']:.0f} s", (time, m)
+    assert speed == f"{m['vertical_speed_m_s']:.2f} m/s", (speed, m)
+    assert pitch == f"{m['pitch_deg']:.1f} deg", (pitch, m)
+
+
+def test_the_readme_gives_no_test_count():
+    """A count of the tests goes stale with every test added; `pytest --collect-only -q`
+    says it."""
+    assert not re.search(r"\b\d[\d,]* tests\b", README), re.findall(r".{30}\b\d[\d,]* tests\b.{10}", README)
+
+
+def test_the_rl_install_gives_the_cpu_torch_command():
+    """On a CPU-only machine the README installs the CPU build of torch with a command, before
+    the extra that would pull in the default build."""
+    block = next(b for b in _blocks(_section("### Reinforcement learning"), "bash") if "[rl]" in b)
+    commands = [line.split("#")[0].strip() for line in block.splitlines()]
+    cpu = next(i for i, c in enumerate(commands) if c.startswith("pip install torch "))
+    assert "--index-url https://download.pytorch.org/whl/cpu" in commands[cpu]
+    assert cpu < next(i for i, c in enumerate(commands) if c.startswith("pip install '.[rl]'"))
+
+
+def test_q_is_the_yaw_rate_as_the_conventions_say():
+    """The conventions' sentence: q is the yaw rate, q > 0 turns the nose to port, r is the
+    pitch rate. Checked on the rudder helix: q is the heading's rate, r is nil in the steady
+    turn, and the track bends to port (toward -zeta) while q > 0."""
+    import numpy as np
+
+    from petrel_mj import frames, load
+    from petrel_mj.analysis.experiments import EXPERIMENTS, simulate
+
+    conventions = " ".join(_section("## Conventions").split())
+    assert "**q is the yaw rate** (q > 0 turns the nose to port) and r the pitch rate" in conventions
+    # a turn about the vertical (MuJoCo's z) is q alone; one about MuJoCo's y (port) is -r
+    np.testing.assert_array_equal(frames.mujoco_to_paper([0.0, 0.0, 1.0]), [0.0, 1.0, 0.0])
+    np.testing.assert_array_equal(frames.mujoco_to_paper([0.0, 1.0, 0.0]), [0.0, 0.0, -1.0])
+    rows = simulate(load(), EXPERIMENTS["helix-rudder"].controls, 400.0, sample=1.0)
+    t, xi, zeta, psi, q, r = (rows[:, i] for i in (0, 1, 3, 6, 11, 12))
+    steady = t >= 200.0
+    heading_rate = np.gradient(np.unwrap(psi), t)[steady]
+    assert np.mean(q[steady]) > 0
+    np.testing.assert_allclose(np.mean(heading_rate), np.mean(q[steady]), rtol=0.05)
+    assert abs(np.mean(r[steady])) < 0.05 * np.mean(q[steady])
+    velocity = np.column_stack([np.gradient(xi, t), np.gradient(zeta, t)])[steady]
+    bend = velocity[:-1, 0] * velocity[1:, 1] - velocity[:-1, 1] * velocity[1:, 0]  # xi x zeta
+    assert np.all(bend < 0)  # zeta is starboard: a negative xi-zeta cross product turns to port

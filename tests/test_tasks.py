@@ -15,6 +15,7 @@ from __future__ import annotations
 import functools
 import math
 import warnings
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -72,6 +73,14 @@ def _state(physics):
 
 def _wrapped(a):
     return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def _readme_baselines() -> str:
+    """The README's sentence of the baselines measured here, on one line: the tests below
+    check that it quotes what they measure."""
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    start = readme.index("Baselines measured (`tests/test_tasks.py`)")
+    return " ".join(readme[start:readme.index("\n\n", start)].split())
 
 
 def _run_baseline(env, probe=None):
@@ -341,6 +350,8 @@ def test_pitch_step_wings_remove_overshoot():
           f"{results[False][0]:.2f} % without; delta_h = 0.1 rad held: pitch "
           f"{results[True][2]:.4f} rad with wings, {results[False][2]:.4f} without")
     (over_w, final_w, held_w), (over_n, final_n, held_n) = results[True], results[False]
+    quoted = f"pitch overshoot {over_n:.0f} % without wings and {over_w:.0f} % with"
+    assert quoted in _readme_baselines(), (quoted, _readme_baselines())
     assert over_n > 2.0
     assert over_w < 2.0
     assert final_w == pytest.approx(0.2, abs=0.02) and final_n == pytest.approx(0.2, abs=0.02)
@@ -354,8 +365,11 @@ def test_depth_hold_stays_within_half_a_metre():
     _, steps, depth = _run_baseline(env, lambda p: p.depth())
     assert steps == int(round(env.task.time_limit / env.control_timestep()))
     tail = depth[len(depth) // 2:]
-    print(f"\ndepth_hold: max |depth - 15 m| after settling {np.max(np.abs(tail - target)):.3f} m")
-    assert np.max(np.abs(tail - target)) < 0.5
+    error = np.max(np.abs(tail - target))
+    print(f"\ndepth_hold: max |depth - 15 m| after settling {error:.3f} m")
+    assert error < 0.5
+    quoted = f"depth error after settling {error:.3f} m"
+    assert quoted in _readme_baselines(), (quoted, _readme_baselines())
 
 
 def test_waypoint_reaches_b():
@@ -367,6 +381,8 @@ def test_waypoint_reaches_b():
     assert steps < int(round(env.task.time_limit / env.control_timestep()))  # terminated early
     assert distance <= 5.0
     assert env.task.get_termination(env.physics) == 0.0
+    quoted = f"B reached within {distance:.1f} m"
+    assert quoted in _readme_baselines(), (quoted, _readme_baselines())
 
 
 def test_profile_turns_at_bottom_and_surface():
