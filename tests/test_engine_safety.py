@@ -10,7 +10,6 @@ import sqlite3
 import subprocess
 import sys
 import textwrap
-import time
 from pathlib import Path
 
 import mujoco
@@ -43,15 +42,34 @@ def restore_hook():
     hook.install()
 
 
-def _run(args, cwd, timeout=60, env=None):
-    """Run a command; (returncode, stdout, stderr, seconds). A hang fails the test."""
-    start = time.perf_counter()
+def _run(args, cwd, timeout=600, env=None):
+    """Run a command; (returncode, stdout, stderr). ``timeout`` only guards against a hang
+    (a child's start compiles the force code: many seconds on a loaded machine); no test
+    outcome depends on how fast the child is."""
     try:
         out = subprocess.run(args, cwd=cwd, capture_output=True, text=True, timeout=timeout,
                              env={**os.environ, **(env or {})})
     except subprocess.TimeoutExpired:
         pytest.fail(f"{args} did not return within {timeout} s")
-    return out.returncode, out.stdout, out.stderr, time.perf_counter() - start
+    return out.returncode, out.stdout, out.stderr
+
+
+# A child process's code, put before its own: any mujoco.mj_step ends the child at once
+# with this line and exit status 97. A run that must be refused before its first step then
+# fails its test at once, instead of stepping for ever, and the test needs no clock.
+_NO_STEP_CHILD = textwrap.dedent("""\
+    import os, sys
+    import mujoco
+
+    def _stepped(*args, **kwargs):
+        sys.stderr.write("mujoco.mj_step was called instead of a refusal\\n")
+        sys.stderr.flush()
+        os._exit(97)
+
+    mujoco.mj_step = _stepped
+    """)
+_NO_STEP_CLI = [sys.executable, "-c",
+                _NO_STEP_CHILD + "from petrel_mj import cli\nsys.exit(cli.main(sys.argv[1:]))\n"]
 
 
 # --------------------------------------------------------------------------- item 2
@@ -288,23 +306,36 @@ def test_the_check_value_covers_every_layout_field():
 
 # --------------------------------------------------------------------------- item 4
 def test_tiny_time_step_is_refused_at_once(tmp_path):
-    """Before: `simulate --duration 1 --dt 1e-300` never finished."""
-    rc, out, err, _ = _run([str(PETREL_MJ), "simulate", "--duration", "1", "--dt", "1e-300",
-                            "--output", str(tmp_path / "x.csv")], tmp_path, timeout=60)
+    """`simulate --duration 1 --dt 1e-300` is refused before its first step (it had never
+    finished); the command line runs with mj_step made fatal (_NO_STEP_CHILD)."""
+    rc, out, err = _run(_NO_STEP_CLI + ["simulate", "--duration", "1", "--dt", "1e-300",
+                                        "--output", str(tmp_path / "x.csv")], tmp_path)
     lines = (out + err).strip().splitlines()
     assert rc == 2, (out, err)
     assert len(lines) == 1 and lines[0].startswith("petrel-mj: error: "), lines
     assert "1e-300" in lines[0] and ("1e+08" in lines[0] or "1e-06" in lines[0]), lines
     assert not (tmp_path / "x.csv").exists()
     # a command without a step count of its own: the engine's floor answers
-    rc, out, err, seconds = _run([str(PETREL_MJ), "experiment", "helix-rudder", "--dt", "1e-300"],
-                                 tmp_path, timeout=60)
+    rc, out, err = _run(_NO_STEP_CLI + ["experiment", "helix-rudder", "--dt", "1e-300"], tmp_path)
     lines = (out + err).strip().splitlines()
     assert rc == 2 and len(lines) == 1 and lines[0].startswith("petrel-mj: error: "), lines
     assert "1e-300" in lines[0] and "1e-06" in lines[0], lines
 
 
-def test_step_counts_beyond_the_limit_are_refused():
+def _no_step(monkeypatch) -> list:
+    """Make any mujoco.mj_step fail the test at once (a refusal must come before the first
+    step, and a step loop that ran on would otherwise take hours); returns the calls seen."""
+    calls = []
+
+    def refused(*args, **kwargs):
+        calls.append(kwargs.get("nstep", 1))
+        raise AssertionError(f"mujoco.mj_step was called ({kwargs}) instead of a refusal")
+
+    monkeypatch.setattr(mujoco, "mj_step", refused)
+    return calls
+
+
+def test_step_counts_beyond_the_limit_are_refused(monkeypatch):
     from petrel_mj.engine.sim import MAX_STEPS, MIN_TIMESTEP
     from petrel_mj.errors import StepLimitError
 
@@ -313,15 +344,14 @@ def test_step_counts_beyond_the_limit_are_refused():
     with pytest.raises(ValueError, match=r"1e-07"):
         Simulation(timestep=1e-7)
     sim = Simulation(timestep=MIN_TIMESTEP)
-    start = time.perf_counter()
+    calls = _no_step(monkeypatch)
     with pytest.raises(StepLimitError, match=r"2e\+08 steps.*limit.*1e\+08"):
         sim.run(200.0)
     with pytest.raises(StepLimitError, match="limit"):
         sim.step(MAX_STEPS + 1)
     with pytest.raises(ValueError):
         sim.step(-1)
-    assert time.perf_counter() - start < 0.5
-    assert sim.time == 0.0
+    assert calls == [] and sim.time == 0.0  # refused before any step
 
 
 def test_a_study_with_a_tiny_time_step_finishes(tmp_path):
@@ -336,9 +366,10 @@ def test_a_study_with_a_tiny_time_step_finishes(tmp_path):
           speed: dive.glide_speed
         sampler: {kind: grid}
         """))
-    code = ("from petrel_mj.studies.runner import run_study; "
-            "run_study('tiny.yaml', backend='serial', output='tiny.sqlite', report=False)")
-    rc, out, err, _ = _run([sys.executable, "-c", code], tmp_path, timeout=120)
+    code = _NO_STEP_CHILD + ("from petrel_mj.studies.runner import run_study\n"
+                             "run_study('tiny.yaml', backend='serial', output='tiny.sqlite', report=False)\n")
+    rc, out, err = _run([sys.executable, "-c", code], tmp_path)
+    assert rc != 97, err  # a scenario stepped instead of being refused
     if rc != 0:  # refused when the study is read
         assert "1e-300" in err.strip().splitlines()[-1], err
         return
@@ -349,17 +380,17 @@ def test_a_study_with_a_tiny_time_step_finishes(tmp_path):
     assert any("1e-300" in str(v) for v in rows[0]), rows
 
 
-def test_a_study_scenario_with_a_tiny_time_step_fails_at_once(params):
+def test_a_study_scenario_with_a_tiny_time_step_fails_at_once(params, monkeypatch):
     """The engine's own floor, whatever the study reader lets through: the scenario fails
-    with a one-line reason instead of stepping for ever (before: it never returned)."""
+    with a one-line reason, before any step, instead of stepping for ever."""
     from petrel_mj.studies import metrics
 
     settings = {"controls": {"n": 10.0}, "duration": 1.0, "engine": "mujoco",
                 "timestep": 1e-300, "sample": 1.0, "u0": 0.1, "settle_band": 0.02}
-    start = time.perf_counter()
+    calls = _no_step(monkeypatch)
     with pytest.raises(metrics.ScenarioFailed, match=r"StepLimitError: timestep 1e-300 s.*1e-06"):
         metrics.run_simulate(params, settings, None, 0)
-    assert time.perf_counter() - start < 1.0
+    assert calls == []
 
 
 # --------------------------------------------------------------------------- item 5
@@ -377,7 +408,7 @@ def test_cli_divergence_is_one_line_and_writes_no_log(tmp_path):
     bad = text.replace("X0: {value: -0.34,", "X0: {value: 30.0,")  # drag that pushes
     assert bad != text
     (tmp_path / "bad.yaml").write_text(bad)
-    rc, out, err, _ = _run([str(PETREL_MJ), "simulate", "--vehicle", "bad.yaml", "--controls",
+    rc, out, err = _run([str(PETREL_MJ), "simulate", "--vehicle", "bad.yaml", "--controls",
                             "n=17", "--duration", "200", "--output", "out.csv"], tmp_path)
     lines = (out + err).strip().splitlines()
     assert rc == 2
@@ -402,7 +433,7 @@ def test_python_divergence_message_carries_mujocos_text(tmp_path):
             print("ERROR", exc)
         assert "dm_control" not in sys.modules
         """)
-    rc, out, err, _ = _run([sys.executable, "-c", code], tmp_path)
+    rc, out, err = _run([sys.executable, "-c", code], tmp_path)
     assert rc == 0, err
     lines = (out + err).strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("ERROR simulation diverged after t = 0.0600 s")
