@@ -109,21 +109,28 @@ def test_seabed_as_one_plane_looks_like_mujocos_grid(depth, coarse):
 
 def test_seabed_grid_cost_is_gone():
     """The finite plane is the point: fewer than 100 scene geoms and 4 x 4 quads instead of
-    MuJoCo's 200 x 200 grid (checked by the draw time against the geoms renderer)."""
-    import time
-
+    MuJoCo's 200 x 200 grid. Checked by the scene each renderer hands MuJoCo (a draw time
+    would depend on the machine's load): the fast renderer leaves the infinite seabed empty
+    (dataid -1, MuJoCo draws no grid for it) and one finite plane of the seabed's extent
+    stands in for it; the geoms renderer hands MuJoCo the infinite plane itself."""
+    plane = mujoco.mjtGeom.mjGEOM_PLANE
     sim = petrel_mj.Simulation()
     sim.reset(RUDDER_HELIX)
+
+    def planes(r, infinite):
+        geoms = [r.scene.geoms[i] for i in range(r.scene.ngeom)]
+        return [g for g in geoms if g.type == plane and (g.size[0] == 0) == infinite]
+
     with Renderer(sim.model, 640, 480, snow=0, trail=0) as fast, \
             Renderer(sim.model, 640, 480, snow=0, trail=0, decorations="geoms") as ref:
-        times = {"fast": [], "ref": []}
-        for _ in range(5):  # interleaved
-            for name, r in (("fast", fast), ("ref", ref)):
-                t0 = time.perf_counter()
-                r.render(sim.data)
-                times[name].append(time.perf_counter() - t0)
-        assert fast.drawn["planes"] == 1
-    assert np.median(times["fast"]) < 0.8 * np.median(times["ref"]), times
+        fast.render(sim.data)
+        ref.render(sim.data)
+        assert fast.drawn["planes"] == 1 and fast.scene.ngeom < 100
+        assert planes(fast, True) and all(g.dataid == -1 for g in planes(fast, True))
+        (finite,) = planes(fast, False)
+        np.testing.assert_array_equal(finite.size[:2], fast._plane_half_size(int(finite.matid)))
+        assert ref.drawn["planes"] == 0 and planes(ref, False) == []
+        assert planes(ref, True) and all(g.dataid >= 0 for g in planes(ref, True))
 
 
 def _plain_shadowed(sim, camera):

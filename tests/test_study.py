@@ -261,8 +261,13 @@ def test_200_designs_killed_and_resumed_equal_an_uninterrupted_run(tmp_path):
            str(killed), "--no-report"]
     proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, cwd=tmp_path)
-    deadline = time.monotonic() + 60
-    while _count(killed) < 40 and proc.poll() is None and time.monotonic() < deadline:
+    # the kill waits for the 40th row, however long the workers take to start (the deadline
+    # is a guard against a hang, not a condition of the test)
+    deadline = time.monotonic() + 600
+    while _count(killed) < 40 and proc.poll() is None:
+        if time.monotonic() > deadline:
+            os.killpg(proc.pid, signal.SIGKILL)
+            pytest.fail(f"the study wrote {_count(killed)} rows in 600 s")
         time.sleep(0.01)
     os.killpg(proc.pid, signal.SIGKILL)  # the runner and its worker processes
     proc.wait()

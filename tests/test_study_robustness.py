@@ -478,17 +478,20 @@ def test_workers_exit_when_the_study_parent_is_killed(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "petrel_mj.studies.runner", str(path), "--workers", "2",
                              "--output", str(db), "--no-report", "--no-progress"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+    # Both waits below are guards against a hang, not conditions of the test: the workers
+    # start when they start, and a worker left without its parent would wait for its next
+    # design for ever (it holds both ends of the spawn pool's queues), so it never ends
+    # within any guard unless the parent's death ends it.
     try:
-        assert _wait_for(lambda: _count(db) >= 2 or proc.poll() is not None, timeout=60)
+        assert _wait_for(lambda: _count(db) >= 2 or proc.poll() is not None, timeout=600)
         assert proc.poll() is None, proc.stderr.read().decode()[-2000:]
         children = _children(proc.pid)
         assert len(children) >= 2, children  # 2 workers (and the resource tracker)
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
-        t0 = time.monotonic()
-        left = _wait_for(lambda: not [c for c in children if _state(c)], timeout=5.0)
+        left = _wait_for(lambda: not [c for c in children if _state(c)], timeout=120)
         alive = [c for c in children if _state(c)]
-        assert left and not alive, f"still alive {time.monotonic() - t0:.1f} s after the parent: {alive}"
+        assert left and not alive, f"still alive after the parent: {alive}"
     finally:
         with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)
@@ -510,7 +513,7 @@ def test_parent_death_signal_and_the_getppid_fallback(tmp_path):
         value = ctypes.c_int()
         ctypes.CDLL(None).prctl(2, ctypes.byref(value), 0, 0, 0)  # PR_GET_PDEATHSIG
         print(value.value)
-        """)], capture_output=True, text=True, timeout=60)
+        """)], capture_output=True, text=True, timeout=600)
     assert armed.stdout.strip() == str(int(signal.SIGKILL)), armed.stderr
     child = textwrap.dedent("""
         import os, time
@@ -518,17 +521,19 @@ def test_parent_death_signal_and_the_getppid_fallback(tmp_path):
         backends._parent_death_signal = lambda sig=None: False  # as on a system without prctl
         backends._exit_with_parent(os.getppid())
         print(os.getpid(), flush=True)
-        time.sleep(60)
+        while True:  # only the watch ends it (the wait below is a guard against a hang)
+            time.sleep(1)
         """)
     middle = subprocess.Popen([sys.executable, "-c", f"import subprocess, sys, time\n"
-                               f"subprocess.Popen([sys.executable, '-c', {child!r}])\ntime.sleep(60)"],
+                               f"subprocess.Popen([sys.executable, '-c', {child!r}])\n"
+                               f"while True:\n    time.sleep(1)\n"],  # until the test kills it
                               stdout=subprocess.PIPE, text=True, start_new_session=True)
     try:
         pid = int(middle.stdout.readline())
         assert _state(pid)
         os.kill(middle.pid, signal.SIGKILL)
         middle.wait()
-        assert _wait_for(lambda: not _state(pid), timeout=5.0), "the worker outlived its parent"
+        assert _wait_for(lambda: not _state(pid), timeout=120), "the worker outlived its parent"
     finally:
         with contextlib.suppress(ProcessLookupError):
             os.killpg(middle.pid, signal.SIGKILL)

@@ -4,7 +4,6 @@ import os
 import shutil
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -15,20 +14,31 @@ XVFB = shutil.which("Xvfb")
 pytestmark = pytest.mark.skipif(XVFB is None, reason="Xvfb is not installed (Debian package xvfb)")
 
 
+def _start_xvfb(xvfb=XVFB):
+    """Start Xvfb on a free display and wait until it accepts connections: with -displayfd
+    the server picks the display and writes its number to the pipe once it is ready (an
+    event, however long it takes to start). Returns (server, ":N"); the display is None
+    when the server exits without one."""
+    read, write = os.pipe()
+    try:
+        server = subprocess.Popen([xvfb, "-displayfd", str(write), "-screen", "0", "1024x768x24",
+                                   "-nolisten", "tcp"], pass_fds=(write,),
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    finally:
+        os.close(write)
+    with os.fdopen(read) as pipe:
+        number = pipe.readline().strip()  # "" once the server has exited
+    return server, (f":{number}" if number.isdigit() else None)
+
+
 @pytest.fixture(scope="module")
 def display():
-    number = 90 + os.getpid() % 100
-    server = subprocess.Popen([XVFB, f":{number}", "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    socket = f"/tmp/.X11-unix/X{number}"
-    for _ in range(100):
-        if os.path.exists(socket):
-            break
-        time.sleep(0.05)
-    else:
+    server, name = _start_xvfb()
+    if name is None:
         server.kill()
-        pytest.skip(f"Xvfb did not start display :{number}")
-    yield f":{number}"
+        server.wait()
+        pytest.skip(f"Xvfb exited with status {server.returncode} before it opened a display")
+    yield name
     server.terminate()
     server.wait(timeout=10)
 
