@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import re
 import textwrap
-import time
+import tracemalloc
 from pathlib import Path
 
 import pytest
@@ -58,15 +58,22 @@ def _study(tmp_path, text, name="study.yaml") -> Path:
     return path
 
 
-def _refused(error_type, load_fn, path, *fragments, seconds=5.0) -> str:
-    """Load ``path``: refused with ``error_type`` within ``seconds``, one bounded line naming
-    the file and every fragment; returns the message."""
-    start = time.monotonic()
-    with pytest.raises(error_type) as info:
-        load_fn(path)
-    elapsed = time.monotonic() - start
+def _refused(error_type, load_fn, path, *fragments, megabytes=32) -> str:
+    """Load ``path``: refused with ``error_type`` having allocated at most ``megabytes``, one
+    bounded line naming the file and every fragment; returns the message.
+
+    An alias expansion or an endless read takes gigabytes before it fails: the bound is on
+    memory (Python's allocations, traced), which no machine's speed changes; the tests'
+    timeout marks only guard against a hang."""
+    tracemalloc.start()
+    try:
+        with pytest.raises(error_type) as info:
+            load_fn(path)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
     message = str(info.value)
-    assert elapsed < seconds, f"took {elapsed:.1f} s"
+    assert peak < megabytes * 2 ** 20, f"allocated {peak / 2 ** 20:.1f} MB"
     assert "\n" not in message and len(message) <= LONGEST, message[:2000]
     assert str(path) in message, message
     for fragment in fragments:  # not in the file's name (tmp_path holds the test's name)
@@ -164,11 +171,11 @@ def test_study_alias_bomb_is_refused(tmp_path):
 
 @pytest.mark.timeout(30)
 def test_billion_laughs_is_refused_at_once_by_both_loaders(tmp_path):
-    """10^9 strings from 800 bytes: refused in well under a second, naming a line."""
+    """10^9 strings from 800 bytes: refused before they are expanded, naming a line."""
     bomb = _laughs(9)
     _vehicle_refused(_vehicle(tmp_path, VEHICLE.replace("name: petrel", f"name: {bomb}")),
-                     "alias", "line 8", seconds=2)
-    _study_refused(_study(tmp_path, STUDY + f"description: {bomb}\n"), "alias", "line 15", seconds=2)
+                     "alias", "line 8")
+    _study_refused(_study(tmp_path, STUDY + f"description: {bomb}\n"), "alias", "line 15")
 
 
 def test_recursive_alias_is_refused_by_both_loaders(tmp_path):
@@ -204,8 +211,8 @@ def test_an_endless_device_is_refused_at_once(device):
     """/dev/zero was read until 5 GB."""
     if not Path(device).exists():
         pytest.skip(f"no {device}")
-    _vehicle_refused(device, "not a regular file", seconds=1)
-    _study_refused(device, "not a regular file", seconds=1)
+    _vehicle_refused(device, "not a regular file")
+    _study_refused(device, "not a regular file")
 
 
 def test_a_directory_is_refused_by_both_loaders(tmp_path):
