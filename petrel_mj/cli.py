@@ -513,7 +513,10 @@ def cmd_video(args) -> int:
     print(f"wrote {info['path']}: {info['frames']} frames {info['width']}x{info['height']} at "
           f"{info['fps']} fps ({length:.1f} s of video), t = {info['start_s']:g} to "
           f"{info['end_s']:g} s simulated ({info['simulated_s']:g} s) at {info['speedup']:.4g}x, "
-          f"camera {info['camera']}{', overlay' if args.overlay else ''}")
+          f"camera {info['camera']}{', overlay' if info['overlay'] else ''}")
+    if args.overlay is None and not info["overlay"]:
+        print(f"petrel-mj: no overlay: a {info['width']}x{info['height']} frame is too small for "
+              f"its text", file=sys.stderr)
     return 0
 
 
@@ -899,8 +902,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--width", type=int, default=640)
     p.add_argument("--height", type=int, default=480)
     p.add_argument("--seed", type=_seed, default=0)
-    p.add_argument("--no-overlay", dest="overlay", action="store_false",
-                   help="no time, depth, speed and controls in the corner of the frames")
+    p.add_argument("--no-overlay", dest="overlay", action="store_false", default=None,
+                   help="no band of time, depth, speed and controls above the scene (default: "
+                        "one where the frame is large enough for its text)")
     _vehicle_options(p)
     p.set_defaults(func=cmd_video)
 

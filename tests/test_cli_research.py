@@ -268,9 +268,10 @@ def test_the_overlay_shows_the_state_and_the_controls():
     text = overlay_text(sim.model, sim.data)
     lines = dict(line.split("\t") for line in text.splitlines())
     state = sim.paper_state()
-    assert lines["t"] == "10.0 s" and lines["depth"] == f"{-state[2]:.2f} m"
-    assert lines["dB, dlp"] == "7 N, 0.1 m" and lines["delta_r, n"] == "0 deg, 480 rev/min"
-    assert lines["delta_h, delta_v"] == f"0 deg, {np.degrees(0.5):.3g} deg"
+    assert lines["t"] == "10.0 s" and lines["above start"] == f"{state[2]:.2f} m"
+    assert lines["dB"] == "7 N" and lines["dlp"] == "0.1 m" and lines["n"] == "480 rev/min"
+    assert lines["delta_r"] == "0 deg" and lines["delta_h"] == "0 deg"
+    assert lines["delta_v"] == f"{np.degrees(0.5):.3g} deg"
 
 
 def test_the_top_camera_shows_the_vehicle():

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Callable, Iterator
 
 import imageio_ffmpeg
+import matplotlib
 import mediapy
 import mujoco
 import numpy as np
@@ -27,11 +28,13 @@ import numpy as np
 from petrel_mj import frames as _frames
 from petrel_mj import tasks
 from petrel_mj.analysis.experiments import EXPERIMENTS
+from petrel_mj.engine.hook import environment_section
 from petrel_mj.engine.model import ModelIndex
 from petrel_mj.atomic import atomic_path
 from petrel_mj.engine.sim import MAX_STEPS, Simulation
 from petrel_mj.errors import PetrelError
 from petrel_mj.engine.render import Renderer
+from petrel_mj.hydro.environment import E_FLAGS, ENV_SURFACE
 from petrel_mj.tasks.controllers import baseline_for
 
 DEFAULT_FPS = 30
@@ -188,35 +191,170 @@ _OVERLAY_CONTROLS = (("dB", "N", 1.0), ("dlp", "m", 1.0), ("delta_r", "deg", 180
                      ("delta_v", "deg", 180.0 / math.pi))
 
 
-def overlay_text(model: mujoco.MjModel, data: mujoco.MjData, index: ModelIndex | None = None) -> str:
-    """The video overlay of a state: time, depth, speed and the six controls, one
-    ``label<TAB>value`` line each (paper frames, through :mod:`petrel_mj.frames`)."""
+def has_surface(model: mujoco.MjModel) -> bool:
+    """Whether the model's water has a free surface (at eta = 0): then depth is measured
+    from it; in the paper's unbounded water there is nothing to measure depth from."""
+    section, _sizes = environment_section(model)
+    return bool(int(section[E_FLAGS]) & ENV_SURFACE)
+
+
+def hull_height(model: mujoco.MjModel, data: mujoco.MjData,
+                index: ModelIndex | None = None) -> float:
+    """The hull's height eta (m, up) in the paper's earth frame."""
+    index = index or ModelIndex.of(model)
+    qa = index.hull_qpos
+    return float(_frames.mujoco_free_to_paper(data.qpos[qa:qa + 7], np.zeros(6))[0][1])
+
+
+def overlay_text(model: mujoco.MjModel, data: mujoco.MjData, index: ModelIndex | None = None,
+                 *, start_height: float = 0.0) -> str:
+    """The video overlay of a state: time, where the vehicle is vertically, speed and the
+    six controls, one ``label<TAB>value`` line each (paper frames, through
+    :mod:`petrel_mj.frames`).
+
+    Vertically: with a free surface, ``depth`` below it (0, never negative, while the
+    hull's centre is above it); in unbounded water, which has no surface to measure depth
+    from, ``below start`` or ``above start``: the distance from ``start_height``, the
+    height eta the run started at (``Simulation.reset`` starts at 0 unless told).
+    """
     index = index or ModelIndex.of(model)
     qa, da = index.hull_qpos, index.hull_dof
-    position, _angles, nu = _frames.mujoco_free_to_paper(data.qpos[qa:qa + 7], data.qvel[da:da + 6])
-    lines = [f"t\t{data.time:.1f} s", f"depth\t{-position[1]:.2f} m",
+    position, _angles, nu = _frames.mujoco_free_to_paper(data.qpos[qa:qa + 7],
+                                                         data.qvel[da:da + 6])
+    if has_surface(model):
+        vertical = f"depth\t{max(0.0, -float(position[1])):.2f} m"
+    else:
+        rise = float(position[1]) - start_height
+        vertical = f"{'above' if round(rise, 2) > 0 else 'below'} start\t{abs(rise):.2f} m"
+    lines = [f"t\t{data.time:.1f} s", vertical,
              f"speed\t{math.sqrt(nu[0] ** 2 + nu[1] ** 2 + nu[2] ** 2):.3f} m/s"]
-    shown = [f"{data.ctrl[index.actuator[name]] * factor:.3g} {unit}"
-             for name, unit, factor in _OVERLAY_CONTROLS]
-    for k in range(0, len(shown), 2):  # two controls a line
-        lines.append(f"{_OVERLAY_CONTROLS[k][0]}, {_OVERLAY_CONTROLS[k + 1][0]}\t"
-                     f"{shown[k]}, {shown[k + 1]}")
+    lines += [f"{name}\t{data.ctrl[index.actuator[name]] * factor:.3g} {unit}"
+              for name, unit, factor in _OVERLAY_CONTROLS]
     return "\n".join(lines)
+
+
+#: the widest line that each line of :func:`overlay_text` is expected to be (its cell in
+#: the band is this wide; a wider one is cut at the cell's edge)
+_OVERLAY_WIDEST = ("t\t99999.9 s", "above start\t999.99 m", "speed\t9.999 m/s",
+                   "dB\t-99.9 N", "dlp\t-0.999 m", "delta_r\t-99.9 deg", "n\t-999 rev/min",
+                   "delta_h\t-99.9 deg", "delta_v\t-99.9 deg")
+#: the overlay's text: this fraction of the frame height (1080: 36 px, 480: 16 px), at
+#: least OVERLAY_MIN_PX, at most what fits the frame's width
+OVERLAY_TEXT_FRACTION = 1.0 / 30.0
+OVERLAY_MIN_PX = 7
+#: the band's colours: background, labels, values
+_BAND_RGB, _LABEL_RGB, _VALUE_RGB = (10, 24, 32), (150, 172, 184), (245, 245, 245)
+
+
+class OverlayTooSmall(PetrelError):
+    """A frame too small for the overlay's text."""
+
+
+class OverlayBand:
+    """The overlay of a ``width`` x ``height`` frame: a band across the top, outside the
+    scene, so the text never hides the vehicle or its trail whatever the camera shows.
+
+    The scene is rendered ``width`` x ``scene_height`` below the band. The text (DejaVu
+    Sans, matplotlib's font) scales with the frame height (:data:`OVERLAY_TEXT_FRACTION`);
+    its lines sit in three columns of three (two columns of five where three do not fit the
+    width at OVERLAY_MIN_PX), laid out once for the whole video so nothing moves between
+    frames.
+    """
+
+    def __init__(self, width: int, height: int):
+        from PIL import ImageFont  # Pillow: matplotlib's own dependency
+
+        self.width = width
+        path = Path(matplotlib.get_data_path()) / "fonts" / "ttf" / "DejaVuSans.ttf"
+        reference = ImageFont.truetype(str(path), 100)
+        need = [reference.getlength(self._join(line)) / 100.0 for line in _OVERLAY_WIDEST]
+        wanted = max(OVERLAY_MIN_PX, height * OVERLAY_TEXT_FRACTION)
+        for ncol in (3, 2):
+            rows = -(-len(need) // ncol)
+            columns = [max(need[k:k + rows]) for k in range(0, len(need), rows)]
+            # a gap of 1 em between columns, half an em at the sides
+            fits = width / (sum(columns) + ncol)
+            if fits >= OVERLAY_MIN_PX:
+                break
+        else:
+            need_px = math.ceil(OVERLAY_MIN_PX * (sum(columns) + ncol))
+            raise OverlayTooSmall(f"the overlay does not fit a frame {width} pixels wide (its "
+                                  f"text needs {need_px}); use a larger --width or --no-overlay")
+        size = int(min(wanted, fits))
+        self.font = ImageFont.truetype(str(path), size)
+        ascent, descent = self.font.getmetrics()
+        self._line = ascent + descent
+        pad = max(1, round(0.3 * size))
+        band = 2 * pad + rows * self._line
+        self.height = band + band % 2  # even: the scene's height stays even too
+        self.scene_height = height - self.height
+        if self.scene_height < self.height:
+            raise OverlayTooSmall(f"the overlay's band of {self.height} pixels would take more "
+                                  f"than half a frame {height} pixels high; use a larger "
+                                  f"--height or --no-overlay")
+        self.rows = rows
+        widths = [c * size for c in columns]
+        spare = (width - sum(widths)) / ncol  # shared out: the columns spread across the frame
+        self._cells = []  # (x, y, cell width) of each line
+        x = 0.5 * size
+        for k, w in enumerate(widths):
+            for r in range(rows):
+                self._cells.append((int(x), pad + r * self._line, int(w + spare - size)))
+            x += w + spare
+        self._cells = self._cells[:len(need)]
+        self._drawn = [{} for _ in self._cells]  # each cell's lines drawn so far, by text
+
+    @staticmethod
+    def _join(line: str) -> str:
+        label, _tab, value = line.partition("\t")
+        return f"{label} {value}"
+
+    def draw(self, text: str) -> np.ndarray:
+        """The band (height, width, 3 uint8) with ``text`` (:func:`overlay_text`'s lines)."""
+        band = np.empty((self.height, self.width, 3), np.uint8)
+        band[...] = _BAND_RGB
+        for k, (line, (x, y, w)) in enumerate(zip(text.split("\n"), self._cells)):
+            cell = self._drawn[k].get(line)
+            if cell is None:
+                if len(self._drawn[k]) > 512:  # the time, height and speed change each frame
+                    self._drawn[k].clear()
+                cell = self._drawn[k][line] = self._cell(line, w)
+            band[y:y + cell.shape[0], x:x + cell.shape[1]] = cell
+        return band
+
+    def _cell(self, line: str, width: int) -> np.ndarray:
+        """One line drawn in its cell: the label dimmed, the value bright."""
+        from PIL import Image, ImageDraw
+
+        label, _tab, value = line.partition("\t")
+        cell = Image.new("RGB", (max(width, 1), self._line), _BAND_RGB)
+        pen = ImageDraw.Draw(cell)
+        pen.text((0, 0), label, font=self.font, fill=_LABEL_RGB)
+        pen.text((self.font.getlength(label + " "), 0), value, font=self.font, fill=_VALUE_RGB)
+        return np.asarray(cell)
+
+    def compose(self, band: np.ndarray, scene: np.ndarray) -> np.ndarray:
+        """The frame: the band above the scene."""
+        return np.concatenate([band, scene], axis=0)
 
 
 def record(name: str, output, *, camera: str = "chase", seconds: float | None = None,
            speedup: float | None = None, width: int = 640, height: int = 480,
            fps: int = DEFAULT_FPS, seed: int = 0,
            progress: Callable[[int, int], None] | None = None, params=None,
-           overlay: bool = False) -> dict:
+           overlay: bool | None = False) -> dict:
     """Render ``name`` (experiment or task) of vehicle ``params`` (default: the paper's
     PETREL) to an MP4; returns what was written: frames, the simulated seconds they span
     (less than asked when an episode ends early), the frame rate (exactly ``fps``) and the
     speed-up it plays at (``speedup`` rounded to whole physics steps per frame).
 
     ``speedup``: simulated seconds per video second (None: so that the clip lasts at
-    most 20 s). Width and height must be even (H.264 4:2:0). ``overlay``: time, depth,
-    speed and the six controls in a corner of each frame (:func:`overlay_text`).
+    most 20 s). Width and height must be even (H.264 4:2:0). ``overlay``: time, depth
+    (or, in unbounded water, the distance from the start height), speed and the six
+    controls in a band across the top of each frame, above the scene
+    (:func:`overlay_text`, :class:`OverlayBand`); a frame too small for its text is refused.
+    ``overlay=None``: the overlay where it fits (the ``video`` command's default). What was
+    written says whether it was drawn (``"overlay"``).
     """
     if width % 2 or height % 2 or width < 16 or height < 16:
         raise PetrelError(f"--width and --height must be even and >= 16, got {width}x{height}")
@@ -228,6 +366,13 @@ def record(name: str, output, *, camera: str = "chase", seconds: float | None = 
         raise PetrelError(f"--seconds must be positive, got {seconds}")
     if speedup is not None and not (math.isfinite(speedup) and speedup > 0):
         raise PetrelError(f"--speedup must be positive, got {speedup}")
+    band = None
+    if overlay or overlay is None:
+        try:
+            band = OverlayBand(width, height)  # before the long part: it may not fit
+        except OverlayTooSmall:
+            if overlay:
+                raise
     check_output(output)  # before the long part: no run or render for a file never written
     configure_ffmpeg()
     if speedup is None:
@@ -256,9 +401,10 @@ def record(name: str, output, *, camera: str = "chase", seconds: float | None = 
     expected = int(math.floor(frames_f + 1e-9)) + 1
     count = 0
     first = None
-    index = ModelIndex.of(model) if overlay else None
+    index = ModelIndex.of(model) if band is not None else None
+    start_height = None  # the first frame's: the overlay's reference in unbounded water
     quantizer = 20 if width * height <= 640 * 480 else 28  # mediapy's own default
-    with Renderer(model, width, height) as renderer:
+    with Renderer(model, width, band.scene_height if band else height) as renderer:
         renderer.camera_id(camera)  # unknown camera: fail before rendering anything
         with _atomic_video_path(Path(output)) as tmp, _write_errors(output):
             # -f mp4: the container is named, so ffmpeg writes it whatever the file's name
@@ -268,8 +414,13 @@ def record(name: str, output, *, camera: str = "chase", seconds: float | None = 
                 feed = _FrameFeed(writer)
                 try:
                     for t in frames:
-                        text = overlay_text(model, data, index) if overlay else None
-                        feed.add(renderer.render(data, camera, overlay=text))
+                        image = renderer.render(data, camera)
+                        if band is not None:
+                            if start_height is None:
+                                start_height = hull_height(model, data, index)
+                            text = overlay_text(model, data, index, start_height=start_height)
+                            image = band.compose(band.draw(text), image)
+                        feed.add(image)
                         first = t if first is None else first
                         count += 1
                         if progress is not None:
@@ -279,7 +430,7 @@ def record(name: str, output, *, camera: str = "chase", seconds: float | None = 
                     raise
                 feed.finish()
     return {"path": str(output), "frames": count, "fps": video_fps, "speedup": speedup,
-            "width": width, "height": height, "camera": camera,
+            "width": width, "height": height, "camera": camera, "overlay": band is not None,
             # frames are `interval` apart: what they span, in whole frame intervals
             "simulated_s": max(count - 1, 0) * interval, "start_s": first,
             "end_s": None if first is None else first + max(count - 1, 0) * interval}
