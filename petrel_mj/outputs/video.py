@@ -406,13 +406,15 @@ def record(name: str, output, *, camera: str = "chase", seconds: float | None = 
     quantizer = 20 if width * height <= 640 * 480 else 28  # mediapy's own default
     with Renderer(model, width, band.scene_height if band else height) as renderer:
         renderer.camera_id(camera)  # unknown camera: fail before rendering anything
-        with _atomic_video_path(Path(output)) as tmp, _write_errors(output):
+        writing = [True]  # False while a frame is simulated or rendered: not the writer's
+        with _atomic_video_path(Path(output)) as tmp, _write_errors(output, writing):
             # -f mp4: the container is named, so ffmpeg writes it whatever the file's name
             with mediapy.VideoWriter(tmp, shape=(height, width), fps=video_fps, codec="h264",
                                      qp=quantizer,
                                      ffmpeg_args=["-preset", X264_PRESET, "-f", "mp4"]) as writer:
                 feed = _FrameFeed(writer)
                 try:
+                    writing[0] = False
                     for t in frames:
                         image = renderer.render(data, camera)
                         if band is not None:
@@ -420,7 +422,9 @@ def record(name: str, output, *, camera: str = "chase", seconds: float | None = 
                                 start_height = hull_height(model, data, index)
                             text = overlay_text(model, data, index, start_height=start_height)
                             image = band.compose(band.draw(text), image)
+                        writing[0] = True
                         feed.add(image)
+                        writing[0] = False
                         first = t if first is None else first
                         count += 1
                         if progress is not None:
@@ -428,6 +432,7 @@ def record(name: str, output, *, camera: str = "chase", seconds: float | None = 
                 except BaseException:
                     feed.abandon()
                     raise
+                writing[0] = True
                 feed.finish()
     return {"path": str(output), "frames": count, "fps": video_fps, "speedup": speedup,
             "width": width, "height": height, "camera": camera, "overlay": band is not None,
@@ -437,16 +442,19 @@ def record(name: str, output, *, camera: str = "chase", seconds: float | None = 
 
 
 @contextlib.contextmanager
-def _write_errors(output):
+def _write_errors(output, writing=(True,)):
     """The video writer's failures (a full disk, ffmpeg stopping) as one PetrelError naming
     ``output``. An OSError is the pipe's or the file's; mediapy's RuntimeError carries
     ffmpeg's error output, of which the cause (e.g. "No space left on device") is kept.
-    PetrelErrors (rendering, the run) pass unchanged."""
+    PetrelErrors, and any error while ``writing[0]`` is false (the run and the rendering of
+    a frame), pass unchanged."""
     try:
         yield
     except PetrelError:
         raise
     except (OSError, RuntimeError) as exc:
+        if not writing[0]:
+            raise
         raise PetrelError(f"cannot write video '{output}': {_write_reason(exc)}") from None
 
 
