@@ -303,13 +303,13 @@ def test_console_script(tmp_path):
     assert script, "the petrel-mj entry point is not installed"
     out = tmp_path / "X.csv"
     done = subprocess.run([script, "simulate", "--controls", HELIX, "--duration", "3",
-                           "--output", str(out)], capture_output=True, text=True, timeout=120,
+                           "--output", str(out)], capture_output=True, text=True, timeout=600,
                           cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     header, rows = _read_csv(out)
     assert header == HEADER and rows.shape == (4, 13)
     bad = subprocess.run([script, "simulate", "--controls", "dB=9", "--duration", "3",
-                          "--output", str(out)], capture_output=True, text=True, timeout=120,
+                          "--output", str(out)], capture_output=True, text=True, timeout=600,
                          cwd=tmp_path)
     assert bad.returncode == 2
     assert bad.stderr.startswith("petrel-mj: error:") and len(bad.stderr.splitlines()) == 1

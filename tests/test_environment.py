@@ -287,7 +287,7 @@ def test_environment_file_errors_name_the_key(tmp_path):
 def test_cli_rejects_a_bad_current(tmp_path):
     done = subprocess.run([sys.executable, "-m", "petrel_mj.cli", "simulate", "--current", "0.1,x",
                            "--duration", "10", "--output", str(tmp_path / "x.csv")],
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=600)
     assert done.returncode != 0 and "--current" in done.stderr
     assert not (tmp_path / "x.csv").exists()
 

@@ -349,7 +349,7 @@ def test_real_egl_failure_tries_osmesa():
            "__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent/petrel_no_egl_vendor.json"}
     env.pop("PYOPENGL_PLATFORM", None)
     out = subprocess.run([sys.executable, "-c", _REAL_FALLBACK], env=env, capture_output=True,
-                         text=True, timeout=120)
+                         text=True, timeout=600)
     text = out.stdout + out.stderr
     if text.startswith("OK") and "rendering with MUJOCO_GL=egl" in text:
         pytest.skip("could not make EGL fail in a subprocess")

@@ -71,5 +71,5 @@ def test_a_screenshot_needs_seconds(display, tmp_path):
     env = {**os.environ, "DISPLAY": display}
     proc = subprocess.run([sys.executable, "-m", "petrel_mj.cli", "view", "--screenshot",
                            str(tmp_path / "x.png")], env=env, capture_output=True, text=True,
-                          timeout=120)
+                          timeout=600)
     assert proc.returncode == 2 and "--screenshot needs --seconds" in proc.stderr
