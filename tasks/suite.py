@@ -79,11 +79,17 @@ class OptionRange:
                              f"{self.shown}, got {value!r}")
         try:
             x = float(value)
+            shown = f"{number(x)} {self.unit}"
         except OverflowError:  # an integer past 1e308
-            x = math.copysign(math.inf, value)
+            x = math.inf if value > 0 else -math.inf
+            try:
+                digits = str(len(str(abs(value))))
+            except ValueError:  # past Python's int-to-text limit
+                digits = f"about {int(abs(value).bit_length() * math.log10(2)) + 1}"
+            shown = f"an integer of {digits} digits"
         if x not in self:
-            raise ValueError(f"{owner}: option '{key}' = {number(value)} {self.unit} is "
-                             f"outside its range {self.shown}")
+            raise ValueError(f"{owner}: option '{key}' = {shown} is outside its range "
+                             f"{self.shown}")
 
 
 #: a depth below the free surface, m (positive down)
