@@ -560,13 +560,70 @@ def cmd_report(args) -> int:
     return 0
 
 
+def _in_range(option: str, x: float, low: float, high: float, unit: str, *,
+              closed: bool = True, open_low: bool | None = None, where: str = "") -> None:
+    """CliError naming ``option``, its value ``x`` and the range unless ``x`` lies in it
+    (``closed``: [low, high], else (low, high); ``open_low`` opens the low end alone)."""
+    from petrel_mj.yaml_input import number
+
+    open_low = not closed if open_low is None else open_low
+    open_high = not closed
+    inside = (low < x if open_low else low <= x) and (x < high if open_high else x <= high)
+    if not inside:
+        shown = (f"{'(' if open_low else '['}{number(low)}, {number(high)}"
+                 f"{')' if open_high else ']'}")
+        raise CliError(f"{option} {number(x)} {unit} is outside its range {shown} {unit}"
+                       f"{where}")
+
+
+def _trim_speed_limit(params) -> tuple[float, float]:
+    """(the fastest speed ``trim --speed`` takes, m/s; the net buoyancy that bounds it, N):
+    where the dynamic pressure on the reference area, 0.5 rho V^2 S, reaches the largest net
+    buoyancy any vehicle file's Table I may give (the ``controls.dB`` bound of the params
+    schema), rounded down to four digits. A glide faster needs a bladder no vehicle file may
+    have."""
+    from petrel_mj.params import parameter_bounds
+
+    force = parameter_bounds()["controls.dB"][2]
+    speed = math.sqrt(2.0 * force / (params.rho * params.S))
+    step = 10.0 ** (math.floor(math.log10(speed)) - 3)
+    return math.floor(speed / step) * step, force
+
+
+def _check_trim_options(args, params) -> None:
+    """Every option of ``trim`` inside its range, before anything is solved: Table I
+    (``controls`` of the vehicle) for ``--level-thrust`` and ``--dB``, attitudes short of
+    vertical, a speed the schema's buoyancy bound can drive."""
+    from petrel_mj.params import parameter_bounds
+    from petrel_mj.yaml_input import number
+
+    if args.glide_angle is not None:
+        _in_range("--glide-angle", args.glide_angle, -90.0, 90.0, "deg", closed=False)
+        if args.glide_angle == 0:
+            raise CliError("--glide-angle 0 deg is level: a glide sinks or climbs; give an "
+                           "angle in (-90, 0) or (0, 90) deg (level flight: --level-thrust)")
+        if args.speed is None:
+            raise CliError("--glide-angle needs --speed (m/s)")
+        top, force = _trim_speed_limit(params)
+        _in_range("--speed", args.speed, 0.0, top, "m/s", open_low=True,
+                  where=f" (faster, the dynamic pressure on the reference area, 0.5 rho V^2 "
+                        f"S, passes {number(force)} N, the largest net buoyancy a vehicle "
+                        f"file may give)")
+    if args.level_thrust is not None:
+        for option, name, x in (("--level-thrust", "n", args.level_thrust),
+                                ("--dB", "dB", args.dB)):
+            low, high = params.control_ranges[name]
+            _in_range(option, x, low, high, parameter_bounds()[f"controls.{name}"][0],
+                      where=f" (Table I: controls.{name} of the vehicle)")
+        _in_range("--pitch", args.pitch, -90.0, 90.0, "deg", closed=False)
+
+
 def cmd_trim(args) -> int:
     from petrel_mj.analysis import equilibrium as eq
 
     params = _load_vehicle(args)
+    _check_trim_options(args, params)
     if args.glide_angle is not None:
-        if args.speed is None:
-            raise CliError("--glide-angle needs --speed (m/s)")
         gamma = math.radians(args.glide_angle)
         out = eq.glide_controls(params, gamma, args.speed)
         analytic = eq.glide_inverse_eq12(params, gamma, args.speed)
@@ -583,7 +640,12 @@ def cmd_trim(args) -> int:
         out = eq.level_thrust(params, n, delta_b=args.dB, theta=math.radians(args.pitch))
         print(f"level thrust flight at n = {n:g} rev/s, dB = {args.dB:g} N, pitch {args.pitch:g} deg "
               f"({'inside' if out['feasible'] else 'OUTSIDE'} Table I)")
-        analytic = eq.eq11(params, {"n": n, "dB": args.dB, "dlp": out["dlp"]}, math.radians(args.pitch))
+        # eq. (11) at the trim's pitch-mass shift; a shift outside Table I has no eq. (11)
+        # column (the table says OUTSIDE above)
+        analytic = {"delta_h": None, "V": None}
+        with contextlib.suppress(ControlError):
+            analytic = eq.eq11(params, {"n": n, "dB": args.dB, "dlp": out["dlp"]},
+                               math.radians(args.pitch))
         rows = [("delta_h (rad)", analytic["delta_h"], out["delta_h"]), ("dlp (m)", None, out["dlp"]),
                 ("speed (m/s)", analytic["V"], out["speed"])]
         _table(rows, "eq. (11)")
