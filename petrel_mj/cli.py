@@ -218,10 +218,75 @@ def atomic_output(path: Path):
         raise CliError(f"cannot write output '{path}': {exc.strerror or exc}") from None
 
 
+#: what a terminal shows while the hydrodynamics hook compiles (once per process, seconds)
+COMPILING = "compiling the hydrodynamics hook (first run of this process)"
+
+
+def _hook_compiles() -> bool:
+    """Whether the next simulation built in this process compiles the hook first."""
+    from petrel_mj.engine import hook
+
+    return not hook.installed()
+
+
+class _Progress(tqdm):
+    """A tqdm bar whose time estimate leaves out the first update: the first step of a
+    process includes the hook's compilation (seconds), which would make a 0.07 s run's
+    estimate hours. Until a second update gives a rate the estimate reads '?'. While the
+    hook compiles, the bar's description says so."""
+
+    def __init__(self, *args, desc: str = "", compiling: bool = False, **kwargs):
+        self._first = True
+        self._desc = desc
+        super().__init__(*args, desc=f"{desc}: {COMPILING}" if compiling else desc, **kwargs)
+
+    def update(self, n=1):
+        if self.disable or not self._first:
+            return super().update(n)
+        self._first = False
+        self.n += n
+        self.last_print_n = self.n  # the rate counts from here: neither n nor time before
+        self.last_print_t = self._time()
+        self.set_description(self._desc, refresh=False)
+        self.refresh(lock_args=self.lock_args)
+        return True
+
+    @property
+    def format_dict(self):
+        d = super().format_dict
+        if d.get("rate") is None and not self.disable:
+            d["rate"] = 0.0  # no rate yet: '?' (None would make tqdm average the first step)
+        return d
+
+
 def _progress(total: float, desc: str, unit: str = "sim s"):
     """A tqdm bar on a terminal; ``disable=None`` makes it silent in a pipe."""
-    return tqdm(total=total, desc=desc, unit=unit, leave=False, disable=None,
-                bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} " + unit + " [{elapsed}<{remaining}]")
+    compiling = _hook_compiles() if _terminal(sys.stderr) else False
+    return _Progress(total=total, desc=desc, unit=unit, leave=False, disable=None,
+                     compiling=compiling,
+                     bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} " + unit
+                                + " [{elapsed}<{remaining}]")
+
+
+def _terminal(stream) -> bool:
+    try:
+        return stream.isatty()
+    except (AttributeError, ValueError):  # no isatty, or closed
+        return False
+
+
+@contextlib.contextmanager
+def _compiling_note():
+    """On a terminal, while a simulation that compiles the hook is built (its first in this
+    process), a line that says so, erased once it is built; nothing in a pipe."""
+    show = _terminal(sys.stderr) and _hook_compiles()
+    if show:
+        print(COMPILING, end="\r", file=sys.stderr, flush=True)
+    try:
+        yield
+    finally:
+        if show:
+            print(" " * len(COMPILING), end="\r", file=sys.stderr, flush=True)
 
 
 def _load_vehicle_file(path):
@@ -445,7 +510,8 @@ def cmd_run(args) -> int:
     task_kwargs["random"] = args.seed
     if args.vehicle or args.set:
         task_kwargs["vehicle"] = _load_vehicle(args)
-    env = tasks.load(args.task, task_kwargs=task_kwargs)
+    with _compiling_note():  # building the task's physics installs the hook
+        env = tasks.load(args.task, task_kwargs=task_kwargs)
     controller = replay(env) if controller_kind == "paper" else baseline_for(env)
     seconds = args.seconds
     dt = env.control_timestep()
