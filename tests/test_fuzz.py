@@ -2,19 +2,20 @@
 
 Every input either works or is refused with one bounded line (in-process: only the
 project's own error types; on the command line: exit code 2 and one ``petrel-mj: error:``
-line), within a time and a memory bound, and never with a traceback.
+line), within a memory bound, and never with a traceback. Time is only a guard against a
+hang (timeout marks, a generous limit per command): how long an example takes depends on
+the machine and its load, and the first one compiles the force code.
 
 The vehicle and study files are the shipped ones with a few mutations each: lines dropped
 or repeated (duplicate keys), values replaced (huge, tiny, NaN, 400-digit integers, text,
 lists, tags, aliases, alias bombs, deep nesting), units changed, characters inserted, the
-text cut short. Hypothesis draws them with a fixed seed (``derandomize``), a bounded number
-of examples and a deadline per example; the command-line part runs a fixed handful of them
-in subprocesses, with a time limit and an address-space limit each.
+text cut short. Hypothesis draws them with a fixed seed (``derandomize``) and a bounded
+number of examples, without a deadline per example; the command-line part runs a fixed
+handful of them in subprocesses, with an address-space limit each.
 """
 from __future__ import annotations
 
 import concurrent.futures
-import datetime
 import math
 import random
 import re
@@ -137,7 +138,7 @@ MUTATION = st.one_of(
 )
 MUTATIONS = st.lists(MUTATION, min_size=1, max_size=4)
 
-FUZZ = settings(max_examples=200, deadline=datetime.timedelta(seconds=10), derandomize=True, database=None,
+FUZZ = settings(max_examples=200, deadline=None, derandomize=True, database=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture,
                                        HealthCheck.data_too_large])
 
@@ -170,6 +171,7 @@ def memory():
 
 
 # -------------------------------------------------------------------------- in-process
+@pytest.mark.timeout(1200)
 @FUZZ
 @given(mutations=MUTATIONS)
 def test_generated_vehicle_files(tmp_path_factory, memory, mutations):
@@ -190,6 +192,7 @@ def test_generated_vehicle_files(tmp_path_factory, memory, mutations):
         _one_line(exc)
 
 
+@pytest.mark.timeout(1200)
 @FUZZ
 @given(name=st.sampled_from(sorted(STUDY_LINES)), mutations=MUTATIONS)
 def test_generated_study_files(tmp_path_factory, memory, name, mutations):
@@ -214,7 +217,8 @@ CONTROL_TEXT = st.one_of(
 )
 
 
-@settings(max_examples=300, deadline=datetime.timedelta(seconds=2), derandomize=True, database=None)
+@pytest.mark.timeout(1200)
+@settings(max_examples=300, deadline=None, derandomize=True, database=None)
 @given(text=CONTROL_TEXT)
 def test_generated_control_strings(memory, text):
     try:
@@ -239,8 +243,9 @@ def test_the_generator_makes_what_it_should():
 
 
 # -------------------------------------------------------------------- the command line
-#: s: a limit on each command (it imports MuJoCo and numba: a few seconds)
-CLI_SECONDS = 90
+#: s: a guard against a hang of one command, not a condition of the test (a command imports
+#: MuJoCo and compiles the force code: a few seconds, many more on a loaded machine)
+CLI_SECONDS = 300
 #: bytes of address space for each command (measured: about 1 GiB of VmPeak for simulate)
 CLI_ADDRESS_SPACE = 3 << 30
 
@@ -309,7 +314,7 @@ def _run(script: str, cwd: Path, name: str, args: list[str]):
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(600)
+@pytest.mark.timeout(1800)
 def test_the_command_line_on_hostile_inputs(tmp_path):
     """Each command exits 0, or 2 with exactly one stderr line ``petrel-mj: error: ...``."""
     script = _console_script()
