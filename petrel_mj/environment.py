@@ -24,12 +24,9 @@ import numpy as np
 
 from petrel_mj.errors import EnvironmentInputError
 from petrel_mj.hydro import environment as henv
-from petrel_mj.yaml_input import InputError, load_file, number, one_line, quote
-
-#: m/s: the largest current component accepted (the fastest ocean currents are about 3 m/s)
-MAX_CURRENT = 20.0
-#: m: the deepest water a table may describe (the deepest ocean is about 11 km)
-MAX_DEPTH = 12_000.0
+from petrel_mj import ocean_data
+from petrel_mj.ocean_data import MAX_CURRENT, MAX_DEPTH, check_profile_depths
+from petrel_mj.yaml_input import InputError, load_file, one_line, quote
 
 
 def _fail(source: str, message: str):
@@ -47,26 +44,6 @@ def _axis(values, name: str, source: str) -> np.ndarray:
         _fail(source, f"axis '{name}' must be strictly increasing, but {a[k]:g} is followed "
                       f"by {a[k + 1]:g}")
     return a
-
-
-def check_profile_depths(depth, source: str, what: str, places) -> np.ndarray:
-    """The depths of a current profile (m, positive down), however given (rows of an
-    environment file, a CSV table, :meth:`Current.profile`): each in [0, :data:`MAX_DEPTH`],
-    none given twice. ``what`` names the column or key, ``places`` each depth's place (a
-    file line, a row); an error names both."""
-    d = np.asarray(depth, dtype=float).reshape(-1)
-    places = list(places)
-    for value, place in zip(d, places):
-        if not 0.0 <= value <= MAX_DEPTH:  # NaN too
-            _fail(source, f"{what}, {place}: depth {number(value)} m is outside "
-                          f"[0, {MAX_DEPTH:g}] m (depth is positive down)")
-    order = np.argsort(d, kind="stable")
-    same = np.flatnonzero(np.diff(d[order]) == 0)
-    if same.size:
-        a, b = sorted((int(order[same[0]]), int(order[same[0] + 1])))
-        _fail(source, f"{what}: depth {number(d[a])} m is given twice, on {places[a]} and "
-                      f"{places[b]}")
-    return d
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -350,8 +327,6 @@ def _keys(source, where, body, allowed):
 
 def current_from_mapping(body: Mapping, source: str, base: Path, g: float = 9.81) -> Current:
     """The ``current`` key of an environment file (one of constant, profile, series, netcdf)."""
-    from petrel_mj import ocean_data  # xarray and gsw are imported only when needed
-
     _keys(source, "current", body, ("constant", "profile", "series", "netcdf"))
     if len(body) != 1:
         _fail(source, "'current': give exactly one of constant, profile, series, netcdf")
@@ -392,8 +367,6 @@ def current_from_mapping(body: Mapping, source: str, base: Path, g: float = 9.81
 
 def water_from_mapping(body: Mapping, source: str, base: Path, g: float = 9.81) -> Water:
     """The ``water`` key of an environment file (one of density, linear, ctd)."""
-    from petrel_mj import ocean_data
-
     _keys(source, "water", body, ("density", "linear", "ctd"))
     if len(body) != 1:
         _fail(source, "'water': give exactly one of density, linear, ctd")

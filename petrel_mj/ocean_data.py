@@ -33,15 +33,15 @@ import os
 import re
 import stat
 from pathlib import Path
-from typing import Mapping
+from typing import TYPE_CHECKING, Mapping
 
-import gsw
 import numpy as np
-import xarray as xr
 
-from petrel_mj.environment import check_profile_depths
 from petrel_mj.errors import EnvironmentInputError
-from petrel_mj.yaml_input import one_line, quote
+from petrel_mj.yaml_input import number, one_line, quote
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 #: the roles a user may map to variable names (``variables: {u: uo, depth: deptht}``):
 #: u eastward, v northward, w upward velocity; the coordinates time, depth, lat, lon (deg)
@@ -50,9 +50,9 @@ NETCDF_ROLES = ("u", "v", "w", "time", "depth", "lat", "lon", "x", "y")
 
 #: m: the radius of the sphere that turns degrees into metres (the mean Earth radius)
 EARTH_RADIUS = 6_371_000.0
-#: m/s: the largest current component accepted (as petrel_mj.environment.MAX_CURRENT)
+#: m/s: the largest current component accepted (the fastest ocean currents are about 3 m/s)
 MAX_CURRENT = 20.0
-#: m: the deepest water a file may describe (as petrel_mj.environment.MAX_DEPTH)
+#: m: the deepest water a file or table may describe (the deepest ocean is about 11 km)
 MAX_DEPTH = 12_000.0
 #: dbar: the largest sea pressure of a CTD row (about 12 000 m down)
 MAX_PRESSURE = 13_000.0
@@ -99,6 +99,26 @@ def _fail(where, message: str):
     raise EnvironmentInputError(one_line(f"{where}: {message}"))
 
 
+def check_profile_depths(depth, source: str, what: str, places) -> np.ndarray:
+    """The depths of a current profile (m, positive down), however given (rows of an
+    environment file, a CSV table, ``Current.profile``): each in [0, :data:`MAX_DEPTH`],
+    none given twice. ``what`` names the column or key, ``places`` each depth's place (a
+    file line, a row); an error names both."""
+    d = np.asarray(depth, dtype=float).reshape(-1)
+    places = list(places)
+    for value, place in zip(d, places):
+        if not 0.0 <= value <= MAX_DEPTH:  # NaN too
+            _fail(source, f"{what}, {place}: depth {number(value)} m is outside "
+                          f"[0, {MAX_DEPTH:g}] m (depth is positive down)")
+    order = np.argsort(d, kind="stable")
+    same = np.flatnonzero(np.diff(d[order]) == 0)
+    if same.size:
+        a, b = sorted((int(order[same[0]]), int(order[same[0] + 1])))
+        _fail(source, f"{what}: depth {number(d[a])} m is given twice, on {places[a]} and "
+                      f"{places[b]}")
+    return d
+
+
 def _units(attrs) -> str | None:
     u = attrs.get("units")
     if u is None:
@@ -108,6 +128,8 @@ def _units(attrs) -> str | None:
 
 # ------------------------------------------------------------------------------- NetCDF
 def _open(path: Path) -> xr.Dataset:
+    import xarray as xr  # imported when a NetCDF file is read: it takes seconds
+
     try:
         return xr.open_dataset(path, decode_timedelta=True)
     except Exception as exc:  # noqa: BLE001 (any reader failure is the file's fault)
@@ -681,6 +703,8 @@ def read_ctd(path, *, latitude: float = 0.0, longitude: float = 0.0) -> dict:
     if not rows:
         _fail(path, "the CTD cast has a header but no rows")
     data = _numbers(path, columns, rows, [vertical, "temperature", "salinity"], _CTD_BOUNDS)
+    import gsw  # TEOS-10, imported when a cast is read
+
     t, sp = data[:, 1], data[:, 2]
     lat, lon = float(latitude), float(longitude)
     if vertical == "depth":
