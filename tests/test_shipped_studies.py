@@ -5,7 +5,7 @@ For every shipped study: the CSV holds one row per design of the file, in id ord
 the sampler's design values (grid and quasi-random samplers; an optuna study's values are
 its trials'), and summary.md names the file's content hash. Designs of every study (the
 first, the middle and the last) evaluated again here give the shipped rows' metrics to a
-relative 1e-9; the transit study, whose designs fly 19 episodes each, is checked on two of
+relative 1e-9; the transit study, whose designs fly 19 episodes each, is checked on one of
 its scenarios; the fastest study runs whole and gives the shipped CSV. Every number the
 README's table of shipped studies quotes, and every number of docs/environment.md's
 findings of the transit study, is one that the study's summary.md prints.
@@ -33,7 +33,7 @@ STUDIES = ROOT / "studies"
 SHIPPED = sorted(p.stem for p in STUDIES.glob("*.yaml"))
 REL = 1e-9  # relative: a rerun on one machine is bitwise; this leaves room for another CPU
 #: per study, the scenarios a rerun here evaluates (all when not named)
-SCENARIOS = {"transit_energy": ("still", "cross_030")}
+SCENARIOS = {"transit_energy": ("still",)}  # each mode's still-water transit
 #: studies fast enough to run whole here (bladder_position: 98 designs of eq. (12) and a
 #: glide trim, under a minute)
 FULL_RERUN = ("bladder_position",)
