@@ -110,8 +110,10 @@ def _results_row(experiment: str) -> list[str]:
 
 
 def test_the_fig7_row_is_what_the_figure_measures(tmp_path):
-    """The model's Fig. 7 numbers in the README are those `petrel-mj figures` prints in the
-    lake profile figure's box (its 600 s run), to the digits the README gives."""
+    """The model's Fig. 7 numbers in the README (and in docs/model.md's open points) are
+    those `petrel-mj figures` prints in the lake profile figure's box (its 600 s run), to
+    the digits each gives."""
+    from petrel_mj import paper
     from petrel_mj.outputs import figures
 
     _path, m = figures.fig7_profile(tmp_path)
@@ -119,6 +121,10 @@ def test_the_fig7_row_is_what_the_figure_measures(tmp_path):
     assert time == f"{m['time_to_bottom_s']:.0f} s", (time, m)
     assert speed == f"{m['vertical_speed_m_s']:.2f} m/s", (speed, m)
     assert pitch == f"{m['pitch_deg']:.1f} deg", (pitch, m)
+    model_md = " ".join((REPO / "docs" / "model.md").read_text(encoding="utf-8").split())
+    quoted = (f"glide in the model ({m['time_to_bottom_s']:.0f} s to "
+              f"{paper.setting('lake_profile_depth'):g} m, {m['pitch_deg']:.0f} deg)")
+    assert quoted in model_md, quoted
 
 
 def test_the_readme_gives_no_test_count():
