@@ -650,3 +650,68 @@ def test_linked_variable_with_factors(tmp_path):
     too_far = text.replace("values: [0.6, 1.4]", "values: [0.6, 1.8]")
     with pytest.raises(StudyError, match="line 6: .*outside its Table I range"):
         load_study(write(tmp_path, too_far, "far.yaml"))
+
+
+# ------------------------------------------------------------ failed designs on the terminal
+def _fail_long_l_b(monkeypatch, message="l_b {l_b} m is too long (test)"):
+    """The eq12 scenario fails for the designs with geometry.l_b above 1.35 m."""
+    real = M.RUNNERS["eq12"]
+
+    def flaky(params, settings, power, seed):
+        if params.l_b > 1.35:
+            raise M.ScenarioFailed(message.format(l_b=params.l_b))
+        return real(params, settings, power, seed)
+
+    monkeypatch.setitem(M.RUNNERS, "eq12", flaky)
+
+
+def test_failed_designs_are_printed_with_their_values_and_reasons(tmp_path, monkeypatch, capsys):
+    _fail_long_l_b(monkeypatch)
+    path = write(tmp_path, SMALL)
+    db = tmp_path / "o" / "small.sqlite"
+    assert main([str(path), "--backend", "serial", "--output", str(db), "--no-report",
+                 "--no-progress"]) == 1
+    err = capsys.readouterr().err
+    failed = {int(r["design_id"]): r for r in _csv_rows(db.with_suffix(".csv"))
+              if r["status"] == "failed"}
+    assert len(failed) == 2  # l_b = 1.4 with each rudder value
+    lines = [line for line in err.splitlines() if " failed: " in line]
+    assert len(lines) == 2, err
+    for line, (i, row) in zip(lines, sorted(failed.items())):
+        assert line.startswith(f"study small: design {i} (geometry.l_b=1.4, "
+                               f"rudder={float(row['rudder']):g}) failed: "), line
+        assert line.endswith("dive: l_b 1.4 m is too long (test)"), line
+    last = err.splitlines()[-1]
+    assert last.startswith("petrel-mj: error: study small: 2 of 6 designs failed (the reasons above")
+    # --report-only names them the same way
+    assert main([str(path), "--output", str(db), "--report-only"]) == 1
+    assert [line for line in capsys.readouterr().err.splitlines() if " failed: " in line] == lines
+
+
+def test_many_failed_designs_are_counted_by_reason(tmp_path, monkeypatch, capsys):
+    from petrel_mj.studies import runner
+
+    monkeypatch.setattr(runner, "SHOWN_FAILURES", 1)
+    _fail_long_l_b(monkeypatch, "too long\x1b[2J (test)")  # an escape that clears a terminal
+    path = write(tmp_path, SMALL)
+    assert main([str(path), "--backend", "serial", "--output", str(tmp_path / "s.sqlite"),
+                 "--no-report", "--no-progress"]) == 1
+    err = capsys.readouterr().err
+    assert "\x1b" not in err and "too long\\x1b[2J (test)" in err
+    assert len([line for line in err.splitlines() if " failed: " in line]) == 1
+    assert "study small: 1 more failed designs, by reason:" in err
+    assert "  1 (e.g. design " in err
+
+
+@pytest.mark.parametrize("width", [88, 120])  # 88: where no terminal says its width
+def test_dry_run_wraps_a_long_metric_list(monkeypatch, capsys, width):
+    study = load_study(STUDIES / "transit_energy.yaml")
+    assert len(study.metrics) > 100
+    monkeypatch.setenv("COLUMNS", str(width))
+    assert main([str(STUDIES / "transit_energy.yaml"), "--dry-run"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert width - 30 < max(len(line) for line in lines[:-1]) <= width  # the store's path aside
+    start = next(k for k, line in enumerate(lines) if line.startswith("  metrics: "))
+    block = " ".join(line.strip() for line in lines[start:-1])
+    items = [f"{m.column} = {m.scenario}.{m.metric} [{m.unit}]" for m in study.metrics]
+    assert block == "metrics: " + ", ".join(items)  # every metric, none split

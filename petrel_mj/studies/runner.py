@@ -68,7 +68,8 @@ sampler, power), whose SHA-256 is stored: ``--resume`` continues a store made by
 same content and refuses any other. A design whose scenario fails (no steady state,
 diverged run, parameters that are not physical) is stored with status ``failed``, the
 reason in ``error`` and empty metrics of that scenario; the command then writes the CSV
-and report as usual and exits 1, saying how many failed. Settings a run cannot do (a
+and report as usual, prints each failed design (its id, values and reason; past
+:data:`SHOWN_FAILURES`, the rest counted by reason) and exits 1, saying how many failed. Settings a run cannot do (a
 sample that is not a whole number of time steps or is longer than the run, more than
 ``spec.MAX_STEPS`` steps) are refused when the file is loaded. Runs are bitwise
 reproducible: an interrupted and resumed run, a local and a Ray run give the same rows.
@@ -82,6 +83,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -96,6 +98,7 @@ from petrel_mj.studies.spec import Study, StudyError, load_study
 from petrel_mj.studies.export import FORMATS, export, export_csv
 from petrel_mj.studies.store import Store
 from petrel_mj.studies.summary import write_report
+from petrel_mj.yaml_input import number
 
 __all__ = [
     "Study",
@@ -110,6 +113,12 @@ __all__ = [
 
 
 EXIT_FAILED = 1  # the study ran, but some designs failed (stored with status failed)
+#: failed designs printed one line each after a run; past these, the rest by reason
+SHOWN_FAILURES = 20
+#: the reasons of the rest printed, each once with its count
+SHOWN_REASONS = 10
+#: characters of a failed design's line
+FAILURE_LINE = 400
 
 
 def store_path(study: Study, output=None) -> Path:
@@ -123,18 +132,75 @@ def store_path(study: Study, output=None) -> Path:
     return output / f"{study.name}.sqlite"
 
 
-def plan(study: Study, output=None) -> str:
-    """What a run of ``study`` would do (``--dry-run``)."""
+#: columns of the ``--dry-run`` plan where no terminal says its width
+PLAN_WIDTH = 88
+
+
+def _listed(label: str, items: list[str], width: int) -> list[str]:
+    """``  label: a, b, c`` in lines of at most ``width`` columns (an item longer than a
+    line has one to itself), broken between items only, the lines after the first indented."""
+    lines, line = [], f"  {label}:"
+    for k, item in enumerate(items):
+        piece = item + ("," if k < len(items) - 1 else "")
+        if len(line) + 1 + len(piece) > width and line.strip() != f"{label}:":
+            lines.append(line)
+            line = "     " + piece
+        else:
+            line += " " + piece
+    return lines + [line]
+
+
+def plan(study: Study, output=None, width: int | None = None) -> str:
+    """What a run of ``study`` would do (``--dry-run``), its lists wrapped to ``width``
+    columns (default: the terminal's, or :data:`PLAN_WIDTH` where there is none)."""
+    if width is None:
+        width = shutil.get_terminal_size((PLAN_WIDTH, 24)).columns
     lines = [f"study {study.name} ({study.source}), content hash {study.hash[:12]}",
-             f"  designs: {design_count(study)} ({study.sampler.kind} sampler)",
-             "  variables: " + ", ".join(
-                 f"{v.name} {f'[{v.low:g}, {v.high:g}]' if v.is_range else list(v.choices)}"
-                 for v in study.variables),
-             "  scenarios: " + ", ".join(f"{k} ({s['kind']})" for k, s in study.scenarios.items()),
-             "  metrics: " + ", ".join(f"{m.column} = {m.scenario}.{m.metric} [{m.unit}]"
-                                       for m in study.metrics),
-             f"  store: {store_path(study, output)}"]
+             f"  designs: {design_count(study)} ({study.sampler.kind} sampler)"]
+    lines += _listed("variables", [
+        f"{v.name} {f'[{v.low:g}, {v.high:g}]' if v.is_range else list(v.choices)}"
+        for v in study.variables], width)
+    lines += _listed("scenarios", [f"{k} ({s['kind']})" for k, s in study.scenarios.items()],
+                     width)
+    lines += _listed("metrics", [f"{m.column} = {m.scenario}.{m.metric} [{m.unit}]"
+                                 for m in study.metrics], width)
+    lines.append(f"  store: {store_path(study, output)}")
     return "\n".join(lines)
+
+
+def _printable(text) -> str:
+    """``text`` on one line with its control characters (an ANSI escape) escaped."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
+
+
+def _value(x) -> str:
+    """A design value: a float as short as it reads exactly, anything else as stored."""
+    return number(x) if isinstance(x, float) else str(x)
+
+
+def failure_lines(study: Study, failures: list[dict]) -> list[str]:
+    """Lines naming each failed design (id, values) and its error, the first
+    :data:`SHOWN_FAILURES` one by one and the rest counted by reason."""
+    lines = []
+
+    def shorten(text):
+        return text if len(text) <= FAILURE_LINE else text[:FAILURE_LINE - 3] + "..."
+
+    for f in failures[:SHOWN_FAILURES]:
+        values = ", ".join(f"{k}={_value(v)}" for k, v in f["values"].items())
+        lines.append(shorten(_printable(f"study {study.name}: design {f['design_id']} "
+                                        f"({values}) failed: {f['error'] or '?'}")))
+    rest = failures[SHOWN_FAILURES:]
+    if rest:
+        reasons: dict[str, list[int]] = {}
+        for f in rest:
+            reasons.setdefault(f["error"] or "?", []).append(f["design_id"])
+        lines.append(f"study {study.name}: {len(rest)} more failed designs, by reason:")
+        for text, ids in list(reasons.items())[:SHOWN_REASONS]:
+            lines.append(shorten(_printable(f"  {len(ids)} (e.g. design {ids[0]}): {text}")))
+        if len(reasons) > SHOWN_REASONS:
+            lines.append(f"  and {len(reasons) - SHOWN_REASONS} other reasons")
+    return lines
 
 
 def run_study(study, *, backend: str = "local", workers: int | None = None,
@@ -143,8 +209,9 @@ def run_study(study, *, backend: str = "local", workers: int | None = None,
               log=None, export_formats=("csv",)) -> dict:
     """Run a study (a :class:`Study` or the path of its file) to the end.
 
-    Returns a summary: designs, new (evaluated now), failed, elapsed_s,
-    designs_per_minute (of the new ones), and the paths written. ``export_formats``: the
+    Returns a summary: designs, new (evaluated now), failed, failures (each failed design's
+    design_id, values and error, in id order), elapsed_s, designs_per_minute (of the new
+    ones), and the paths written. ``export_formats``: the
     tables written beside the store (the CSV always; "parquet" too if asked).
     """
     log = log or (lambda text: print(text, file=sys.stderr))
@@ -205,12 +272,14 @@ def run_study(study, *, backend: str = "local", workers: int | None = None,
         elapsed = time.perf_counter() - t0
         stored_n = store.count()
         failed = store.failed()
+        failures = store.failures() if failed else []
         written = export(study, store, export_formats)
         csv_path = written[0]
         if report:
             written += write_report(study, store, path.parent)
     rate = 60.0 * new / elapsed if new and elapsed > 0 else math.nan
     summary = {"name": study.name, "designs": stored_n, "total": total, "new": new, "failed": failed,
+               "failures": failures,
                "elapsed_s": elapsed, "designs_per_minute": rate, "store": str(path),
                "csv": str(csv_path), "written": [str(p) for p in written],
                "backend": runner.name, "workers": getattr(runner, "workers", None)}
@@ -280,10 +349,9 @@ def cmd_study(args) -> int:
             print(p)
         path = store_path(study, args.output)
         with Store(path, study, readonly=True) as store:
-            failed, designs = store.failed(), store.count()
-        if failed:
-            print(f"petrel-mj: error: study {study.name}: {failed} of {designs} designs failed "
-                  f"(the error column of {path} says why)", file=sys.stderr)
+            failures, designs = store.failures(), store.count()
+        if failures:
+            _print_failures(study, failures, designs, path)
             return EXIT_FAILED
         return 0
     summary = run_study(study, backend=args.backend, workers=args.workers, address=args.address,
@@ -292,10 +360,17 @@ def cmd_study(args) -> int:
     for p in summary["written"]:
         print(p)
     if summary["failed"]:
-        print(f"petrel-mj: error: study {summary['name']}: {summary['failed']} of {summary['designs']} "
-              f"designs failed (the error column of {summary['store']} says why)", file=sys.stderr)
+        _print_failures(study, summary["failures"], summary["designs"], summary["store"])
         return EXIT_FAILED
     return 0
+
+
+def _print_failures(study, failures, designs, store) -> None:
+    """Each failed design and its reason (:func:`failure_lines`), then the one error line."""
+    for line in failure_lines(study, failures):
+        print(line, file=sys.stderr)
+    print(f"petrel-mj: error: study {study.name}: {len(failures)} of {designs} designs failed "
+          f"(the reasons above; each in the error column of {store})", file=sys.stderr)
 
 
 def main(argv=None) -> int:

@@ -265,6 +265,20 @@ class Store:
         with self._sqlite("read"):
             return self.conn.execute("SELECT COUNT(*) FROM designs WHERE status = ?", ("failed",)).fetchone()[0]
 
+    def failures(self) -> list[dict]:
+        """The failed designs in id order: design_id, values (by variable name) and error."""
+        names = self.study.variable_names
+        columns = self.columns()
+        with self._sqlite("read"):
+            cur = self.conn.execute("SELECT * FROM designs WHERE status = ? ORDER BY design_id",
+                                    ("failed",))
+            if [d[0] for d in cur.description] != columns:
+                raise self.corrupt(f"table designs has the columns "
+                                   f"{', '.join(d[0] for d in cur.description)}")
+            rows = [dict(zip(columns, r)) for r in cur]
+        return [{"design_id": r["design_id"], "error": r["error"],
+                 "values": {n: r[n] for n in names}} for r in rows]
+
     def columns(self) -> list[str]:
         return ["design_id", "status", "error"] + self.study.variable_names + self.study.metric_columns
 
