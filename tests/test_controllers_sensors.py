@@ -5,6 +5,7 @@ readings (the observation), so one seed flies other actions than with ``sensors=
 a depth sensor with a bias moves the depth a baseline holds, and the depths where the
 profile turns, by that bias; and every baseline still solves its task on the readings.
 The open-loop baselines (the paper's held controls) read nothing and fly the same actions.
+With ``sensors="true"`` a reading is the true state the Physics getters give.
 
 Tolerances with realistic sensors (seed 0, the vehicle file's sensor section): the depth
 held within 0.5 m after settling and B reached within the accept radius, as with the true
@@ -50,6 +51,27 @@ def _episode(name, sensors, seconds=None, vehicle=None, **options):
 
 def _biased():
     return petrel_mj.load().with_overrides({"sensors.depth_bias": DEPTH_BIAS})
+
+
+@pytest.mark.parametrize("name", ["depth_hold", "helix_rudder", "mode_switch"])
+def test_with_true_sensors_a_reading_is_the_true_state(name):
+    """sensors="true": what the baselines read from the observation is what the Physics
+    getters give (the true-state baselines of the paper's figures fly as they did)."""
+    env = tasks.load(name, task_kwargs={"random": SEED})
+    rs = np.random.RandomState(0)
+    spec = env.action_spec()
+    timestep = env.reset()
+    for _ in range(30):
+        p = env.physics
+        reading = controllers.Reading(timestep.observation)
+        assert reading.depth == p.depth()
+        np.testing.assert_array_equal(reading.nu, p.body_velocities())
+        np.testing.assert_allclose(reading.angles, p.cardan_angles(), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(reading.earth_velocity(), p.earth_velocity(), rtol=0,
+                                   atol=1e-12)
+        np.testing.assert_allclose(reading.turn(), tasks.suite.TurnEstimator.instant(p),
+                                   rtol=0, atol=1e-12)
+        timestep = env.step(rs.uniform(spec.minimum, spec.maximum))
 
 
 @pytest.mark.parametrize("name", sorted(CLOSED_LOOP))
