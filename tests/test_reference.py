@@ -1,7 +1,8 @@
 """MuJoCo model against the independent reference solver of the paper's equations.
 
-Both engines run through petrel_mj.analysis.experiments.simulate (MuJoCo: implicitfast, dt 0.02;
-reference: LSODA, rtol 1e-9). Measured on the development machine:
+Both engines run through petrel_mj.analysis.experiments.simulate (MuJoCo: implicitfast at the
+default dt 0.1 s; reference: LSODA, rtol 1e-9). Measured on the development machine with MuJoCo
+at dt 0.02 s (at 0.1 s the thrust-turn's errors are 1.9e-3 and 1.2e-3):
 
   case           speed    steady-velocity error   max position error / distance
   helix-roll     0.219    2.4e-5                  1.5 cm / 430 m   (3.4e-5)
@@ -79,6 +80,48 @@ def test_steady_velocities_agree(case):
     scale = np.concatenate([np.full(3, speed), np.full(3, speed / length)])
     tol = 0.01 * np.maximum(np.abs(b), 0.1 * scale)
     assert np.all(np.abs(a - b) <= tol), (name, a, b)
+
+
+def test_the_readme_quotes_the_agreement(cached_simulate):
+    """The README's "better than X in steady velocities and Y % of the distance travelled in
+    position at dt = 0.02 s (X' and Y' % at the default dt = 0.1 s)": the worst case of CASES
+    (velocity components against the speed, the largest position error against the path's
+    length), each bound the smallest number of its printed digits above what is measured."""
+    import re
+    from pathlib import Path
+
+    from petrel_mj.analysis.experiments import simulate
+    from petrel_mj.engine.model import DEFAULT_TIMESTEP
+
+    readme = " ".join((Path(__file__).resolve().parents[1] / "README.md").read_text("utf-8").split())
+    found = re.search(r"to better than (\S+) in steady velocities and (\S+) % of the distance "
+                      r"travelled in position at dt = (\S+) s \((\S+) and (\S+) % at the default "
+                      r"dt = (\S+) s\)", readme)
+    assert found, "the README's sentence on the reference solver is missing"
+    fine_v, fine_p, fine_dt, default_v, default_p, default_dt = found.groups()
+    assert float(default_dt) == DEFAULT_TIMESTEP
+
+    def worst(timestep):
+        velocity = position = 0.0
+        for controls, duration in CASES.values():
+            ref = cached_simulate(controls, duration, "reference")
+            mj = (cached_simulate(controls, duration, "mujoco") if timestep is None
+                  else simulate(load(), controls, duration, timestep=timestep))
+            a, b = tail_mean(mj)[0][:3], tail_mean(ref)[0][:3]
+            velocity = max(velocity, np.abs(a - b).max() / np.linalg.norm(b))
+            error = np.linalg.norm(mj[:, 1:4] - ref[:, 1:4], axis=1).max()
+            position = max(position, 100 * error / path_length(ref))
+        return velocity, position
+
+    def tight(bound: str, measured: float) -> bool:
+        digits = bound.split("e")[0]
+        unit = 10.0 ** (-len(digits.split(".")[1]) if "." in digits else 0)
+        unit *= 10.0 ** int(bound.split("e")[1]) if "e" in bound else 1.0
+        return float(bound) - unit <= measured < float(bound)
+
+    for (v, p), dt in (((fine_v, fine_p), float(fine_dt)), ((default_v, default_p), None)):
+        velocity, position = worst(dt)
+        assert tight(v, velocity) and tight(p, position), (dt, velocity, position, v, p)
 
 
 def test_positions_agree_all_along(case):
