@@ -127,6 +127,20 @@ def test_the_fig7_row_is_what_the_figure_measures(tmp_path):
     assert quoted in model_md, quoted
 
 
+def test_the_fig8_and_fig9_rows_are_what_the_figures_measure(tmp_path):
+    """The model's Fig. 8 and Fig. 9 numbers in the README are the figures' own runs, to the
+    digits the README gives."""
+    from petrel_mj.outputs import figures
+
+    _path, fig8 = figures.FIGURES["fig8"](tmp_path)
+    assert _results_row("Fig. 8, lake depth keeping")[-1] == (
+        f"{fig8['mean_depth_m']:.2f} m (max error {fig8['max_depth_error_after_settling_m']:.2f} m), "
+        f"{fig8['speed_m_s']:.2f} m/s"), fig8
+    _path, fig9 = figures.FIGURES["fig9"](tmp_path)
+    assert _results_row("Fig. 9, pool turning circle")[-1] == (
+        f"{fig9['one_fin']:.1f} m (both fins: {fig9['both_fins']:.1f} m)"), fig9
+
+
 def test_the_readme_gives_no_test_count():
     """A count of the tests goes stale with every test added; `pytest --collect-only -q`
     says it."""
