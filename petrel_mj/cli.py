@@ -259,11 +259,14 @@ class _Progress(tqdm):
         return d
 
 
-def _progress(total: float, desc: str, unit: str = "sim s"):
-    """A tqdm bar on a terminal; ``disable=None`` makes it silent in a pipe."""
+def _progress(total: float | None, desc: str, unit: str = "sim s", **kwargs):
+    """A :class:`_Progress` bar on a terminal; ``disable=None`` makes it silent in a pipe."""
     compiling = _hook_compiles() if _terminal(sys.stderr) else False
+    if total is None:  # the total comes with the first update: tqdm's own format
+        return _Progress(desc=desc, unit=unit, leave=False, disable=None, compiling=compiling,
+                         **kwargs)
     return _Progress(total=total, desc=desc, unit=unit, leave=False, disable=None,
-                     compiling=compiling,
+                     compiling=compiling, **kwargs,
                      bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} " + unit
                                 + " [{elapsed}<{remaining}]")
 
@@ -562,7 +565,7 @@ def cmd_video(args) -> int:
     from petrel_mj.outputs.video import record
 
     _output_file(args.output, suffix=".tmp.mp4")
-    bar = tqdm(desc="render", unit="frame", leave=False, disable=None)
+    bar = _progress(None, "render", unit="frame")
 
     def progress(done, expected):
         bar.total = expected
@@ -791,7 +794,7 @@ def cmd_calibrate(args) -> int:
         output = _output_file(args.output)
         params, vehicle_path, name = calibration.vehicle, calibration.vehicle_path, calibration.name
         overrides = calibration.overrides
-    bar = tqdm(desc="calibrate", unit="run", leave=False, disable=None)
+    bar = _progress(None, "calibrate", unit="run")
 
     def progress(rms):
         bar.set_postfix_str(f"rms {rms:.4g}", refresh=False)

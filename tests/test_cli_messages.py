@@ -259,3 +259,34 @@ def test_progress_says_the_hook_is_compiling_on_a_terminal_only(monkeypatch):
     bar.update(5.0)
     bar.close()
     assert pipe.getvalue() == ""
+
+
+def test_video_bar_leaves_out_the_first_frame(tmp_path, monkeypatch):
+    """``video`` learns its frame count with the first frame (which includes compiling the
+    hook and opening the renderer): no estimate until a second frame gives a rate."""
+    stream = _Terminal()
+    monkeypatch.setattr(sys, "stderr", stream)
+    monkeypatch.setattr(hook, "installed", lambda: False)
+    clock = _Clock()
+    seen = {}
+
+    def record(name, output, *, progress, **kwargs):
+        # the bar cmd_video made, which its progress callback updates
+        bar = next(c.cell_contents for c in progress.__closure__
+                   if isinstance(c.cell_contents, cli.tqdm))
+        bar._time = clock
+        bar.start_t = bar.last_print_t = clock.now
+        assert "compiling the hydrodynamics hook" in stream.getvalue()
+        clock.now += 8.0
+        progress(1, 201)
+        seen["first"] = stream.getvalue().rsplit("\r", 1)[-1]
+        for done in range(2, 22):
+            clock.now += 0.1
+            progress(done, 201)
+        seen["eta"] = _eta_seconds(bar)
+        raise ValueError("stop after the bar (test)")
+
+    monkeypatch.setattr(video, "record", record)
+    assert cli.main(["video", "helix-rudder", "--output", str(tmp_path / "v.mp4")]) == 2
+    assert "?" in seen["first"]
+    assert seen["eta"] == pytest.approx((201 - 21) * 0.1, rel=1e-6)
