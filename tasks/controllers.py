@@ -1,10 +1,11 @@
 """Baseline controllers that solve each task, and an episode runner.
 
 Controllers act on what the task's sensors give: the observation of the timestep they are
-called with (:class:`Reading`: depth, roll and pitch, heading, body velocities). With the
-tasks' ``sensors="true"`` that is the true state; with ``sensors="realistic"`` the noisy,
-biased, sampled readings of :mod:`petrel_mj.tasks.sensors`, and the waypoint controller's
-position is dead reckoning from them (:class:`~petrel_mj.tasks.transit.DeadReckoning`).
+called with (:class:`~petrel_mj.tasks.navigation.Reading`: depth, roll and pitch, heading,
+body velocities). With the tasks' ``sensors="true"`` that is the true state; with
+``sensors="realistic"`` the noisy, biased, sampled readings of :mod:`petrel_mj.tasks.sensors`,
+and the waypoint controller's position is dead reckoning from them
+(:class:`~petrel_mj.tasks.navigation.DeadReckoning`).
 They return the action vector in the task's ``actuated`` order. The task's own state that
 is no sensor's (its targets, path, the mode switch's leg) comes from the task; the true
 state is read only for what the metrics are judged on (``record``'s log, the depths of the
@@ -19,16 +20,17 @@ import math
 
 import numpy as np
 
-from petrel_mj import frames, paper
+from petrel_mj import paper
 from petrel_mj.analysis.equilibrium import eq11_speed
 from petrel_mj.analysis.experiments import EXPERIMENTS
 from petrel_mj.analysis.steady import pitch_response
 from petrel_mj.engine.model import actuator_rates
 from petrel_mj.params import bladder_dB, mass_properties
+from petrel_mj.tasks.navigation import DeadReckoning, Reading
 from petrel_mj.tasks.sensors import SURFACE_DEPTH
 from petrel_mj.tasks.suite import (DepthHold, Helix, ModeSwitch, PitchStep, Profile,
                                    TurningCircle, Waypoint, horizontal, wrap_angle)
-from petrel_mj.tasks.transit import DeadReckoning, Transit
+from petrel_mj.tasks.transit import Transit
 
 
 def pitch_feedforward(params, theta, speed):
@@ -44,42 +46,6 @@ def pitch_feedforward(params, theta, speed):
     qd = 0.5 * params.rho * speed ** 2 * params.S
     authority = qd * params.L * (c["Ndh"] - c["Na"] * c["Ydh"] / c["Ya"])
     return restoring * math.sin(theta) / authority
-
-
-class Reading:
-    """The vehicle state in an observation (the task's ``common_observations``): ``depth``
-    (m), ``angles`` (roll, pitch, heading; rad), ``nu`` (u, v, w, p, q, r; m/s, rad/s).
-
-    With ``sensors="realistic"`` the velocities are the DVL's (over ground in bottom lock,
-    through the water in water track) and the rates the AHRS's gyros.
-    """
-
-    def __init__(self, observation):
-        self.depth = float(observation["depth"][0])
-        roll, pitch = (float(a) for a in observation["roll_pitch"])
-        c, s = observation["heading"]
-        self.angles = np.array([roll, pitch, math.atan2(s, c)])
-        self.nu = np.asarray(observation["body_velocities"], dtype=float)
-
-    @property
-    def heading(self) -> float:
-        return float(self.angles[2])
-
-    def speed(self) -> float:
-        """|(u, v, w)|, m/s."""
-        return float(np.linalg.norm(self.nu[:3]))
-
-    def earth_velocity(self) -> np.ndarray:
-        """(xi_dot, eta_dot, zeta_dot), m/s: (u, v, w) rotated into earth axes."""
-        return frames.cardan_matrix(*self.angles) @ self.nu[:3]
-
-    def turn(self):
-        """(psi_dot rad/s, horizontal speed m/s, eta_dot m/s), as
-        :meth:`~petrel_mj.tasks.suite.TurnEstimator.instant` gives them from the state."""
-        phi, theta, _psi = self.angles
-        psi_dot = frames.cardan_rates(phi, theta, 0.0, self.nu[4], self.nu[5])[2]
-        xi_dot, eta_dot, zeta_dot = self.earth_velocity()
-        return psi_dot, math.hypot(xi_dot, zeta_dot), eta_dot
 
 
 class Controller:

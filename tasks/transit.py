@@ -76,10 +76,10 @@ import math
 
 import numpy as np
 
-from petrel_mj import frames
 from petrel_mj.environment import Current, Environment
 from petrel_mj.params import CONTROL_NAMES
-from petrel_mj.tasks.sensors import GPS_AGE_CAP, SURFACE_DEPTH
+from petrel_mj.tasks.navigation import DeadReckoning
+from petrel_mj.tasks.sensors import SURFACE_DEPTH
 from petrel_mj.tasks.suite import (SUITE, TASK_CLASSES, PetrelTask, _environment, _vehicle,
                                    horizontal, wrap_angle)
 
@@ -116,72 +116,6 @@ def in_heading_frame(vector, heading) -> np.ndarray:
     """A plan-view vector (x, y) in the heading frame (ahead, left)."""
     c, s = math.cos(heading), math.sin(heading)
     return np.array([c * vector[0] + s * vector[1], -s * vector[0] + c * vector[1]])
-
-
-class DeadReckoning:
-    """Plan-view navigation from the ``sensors="realistic"`` readings.
-
-    Position = the last GPS fix + the DVL velocity, rotated into earth axes with the AHRS
-    roll, pitch and heading, integrated since the fix (trapezoidal rule) + the estimated
-    current times the time spent in water track since the fix (in bottom lock the DVL gives
-    the velocity over ground, which already holds the current). The current estimate is
-    the classic glider one: at a new fix after at least :attr:`MIN_WATER_TIME` s of water
-    track, the fix's offset from the dead-reckoned position, over that time, is the
-    depth-averaged current (with the sensor biases folded in). Before the first fix the
-    vehicle is where every task launches it, the origin.
-    """
-
-    MIN_WATER_TIME = 60.0  # s
-
-    def __init__(self, start=(0.0, 0.0)):
-        self.fix = np.array(start, dtype=float)
-        self.fix_time = None
-        self.displacement = np.zeros(2)
-        self.water_time = 0.0
-        self.current = np.zeros(2)
-        self.time = None
-        self.velocity = np.zeros(2)
-        self.lock = False
-        self.fixes = 0
-
-    @staticmethod
-    def plan_velocity(readings) -> np.ndarray:
-        """The DVL velocity of ``readings`` in plan view (x, y), m/s."""
-        roll, pitch = readings["roll_pitch"]
-        c, s = readings["heading"]
-        v = frames.cardan_matrix(float(roll), float(pitch), math.atan2(s, c)) @ \
-            np.asarray(readings["body_velocities"][:3], float)
-        return np.array([v[0], -v[2]])
-
-    def update(self, t: float, readings) -> None:
-        """Take the readings at time ``t`` (s); a second call at the same time adds nothing."""
-        velocity = self.plan_velocity(readings)
-        if self.time is not None and t > self.time:
-            dt = t - self.time
-            self.displacement += 0.5 * (self.velocity + velocity) * dt
-            if not self.lock:
-                self.water_time += dt
-        self.time, self.velocity = t, velocity
-        self.lock = bool(readings["dvl_lock"][0] > 0.5)
-        age = float(readings["gps_age"][0])
-        if age >= GPS_AGE_CAP:
-            return  # no fix yet
-        fix_time = t - age
-        if self.fix_time is not None and fix_time <= self.fix_time + 1e-9:
-            return  # the fix already taken
-        xi, zeta = readings["gps"]
-        fix = np.array([xi, -zeta], dtype=float)
-        if self.fix_time is not None and self.water_time >= self.MIN_WATER_TIME:
-            self.current = (fix - self.fix - self.displacement) / self.water_time
-        self.fix, self.fix_time = fix, fix_time
-        self.displacement = np.zeros(2)
-        self.water_time = 0.0
-        self.fixes += 1
-
-    @property
-    def position(self) -> np.ndarray:
-        """Plan-view (x, y) estimate, m."""
-        return self.fix + self.displacement + self.current * self.water_time
 
 
 class Transit(PetrelTask):
