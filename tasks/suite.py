@@ -12,8 +12,13 @@ Rewards are products of ``dm_control.utils.rewards.tolerance`` terms, in [0, 1].
 Every task takes ``sensors``: ``"true"`` (the default) observes the true state;
 ``"realistic"`` replaces the common observations' depth, attitude, heading and body
 velocities with the readings of a pressure depth sensor, an AHRS and a DVL, and adds a DVL
-bottom lock, altitude and surface GPS fixes (:mod:`petrel_mj.tasks.sensors`). The
-task-specific observations and the rewards stay on the true state.
+bottom lock, altitude and surface GPS fixes (:mod:`petrel_mj.tasks.sensors`). A task's
+own observations (pitch error, turn rate and turn estimates, vertical speed, depth errors,
+path errors, leg progress) are computed from the same depth, attitude, heading and
+velocities as the common ones (:class:`~petrel_mj.tasks.navigation.Reading`), and a
+position from :class:`~petrel_mj.tasks.navigation.DeadReckoning` on the readings (the
+true position with ``sensors="true"``): the agent sees what the sensors give. The rewards
+and terminations judge the episode and use the true state in both modes.
 """
 from __future__ import annotations
 
@@ -32,6 +37,7 @@ from dm_env import specs
 from petrel_mj import frames, paper
 from petrel_mj.environment import MAX_DEPTH, Environment
 from petrel_mj.params import CONTROL_NAMES, VehicleParams, load as load_vehicle
+from petrel_mj.tasks.navigation import DeadReckoning, Reading
 from petrel_mj.tasks.physics import Physics
 from petrel_mj.tasks.sensors import NavigationSensors, check_mode
 from petrel_mj.yaml_input import number
@@ -119,6 +125,8 @@ class TurnEstimator:
 
     @staticmethod
     def instant(physics: Physics):
+        """(psi_dot rad/s, horizontal speed m/s, eta_dot m/s) of the true state
+        (:meth:`Reading.turn <petrel_mj.tasks.navigation.Reading.turn>` of an observation)."""
         phi, theta, _psi = physics.cardan_angles()
         _u, _v, _w, _p, q, r = physics.body_velocities()
         psi_dot = frames.cardan_rates(phi, theta, 0.0, q, r)[2]
@@ -126,8 +134,13 @@ class TurnEstimator:
         return psi_dot, math.hypot(xi_dot, zeta_dot), eta_dot
 
     def update(self, physics: Physics, dt: float):
+        """Take the true state (:meth:`instant`) after ``dt`` s."""
+        self.update_from(*self.instant(physics), dt)
+
+    def update_from(self, psi_dot: float, v_h: float, climb: float, dt: float):
+        """Take a turn rate (rad/s), horizontal speed and climb rate (m/s) after ``dt`` s
+        (:meth:`Reading.turn <petrel_mj.tasks.navigation.Reading.turn>` of an observation)."""
         a = min(1.0, dt / self.tau)
-        psi_dot, v_h, climb = self.instant(physics)
         self.turn_rate += a * (psi_dot - self.turn_rate)
         self.v_h += a * (v_h - self.v_h)
         self.climb += a * (climb - self.climb)
@@ -256,6 +269,23 @@ class PetrelTask(base.Task):
             (k, specs.Array(shape=np.shape(v), dtype=np.float64, name=k))
             for k, v in observation.items())
 
+    def observe(self, physics) -> tuple[collections.OrderedDict, Reading]:
+        """The common observations and the :class:`Reading` of them, from which a task
+        computes its own observations."""
+        obs = self.common_observations(physics)
+        return obs, Reading(obs)
+
+    def observed_position(self, physics, obs) -> np.ndarray:
+        """Plan-view (x, y) in m for an observation: the true position
+        (``sensors="true"``), or ``self.navigation`` (:class:`DeadReckoning`, reset with the
+        task's state) taking the readings ``obs`` (``sensors="realistic"``)."""
+        if self.config["sensors"] != "realistic":
+            return horizontal(physics.position())
+        if getattr(self, "navigation", None) is None:  # observed before the first episode
+            self.navigation = DeadReckoning()
+        self.navigation.update(float(physics.data.time), obs)
+        return self.navigation.position
+
     def common_observations(self, physics) -> collections.OrderedDict:
         """depth, body_velocities, roll_pitch, heading (cos, sin), actuators: the true state
         (``sensors="true"``) or the sensor readings, then dvl_lock, altitude, gps,
@@ -307,10 +337,9 @@ class PitchStep(PetrelTask):
         self.target_pitch = float(target)
 
     def get_observation(self, physics):
-        obs = self.common_observations(physics)
-        theta = physics.cardan_angles()[1]
-        obs["pitch_error"] = np.array([theta - self.target_pitch])
-        obs["pitch_rate"] = np.array([physics.body_velocities()[5]])
+        obs, reading = self.observe(physics)
+        obs["pitch_error"] = np.array([reading.angles[1] - self.target_pitch])
+        obs["pitch_rate"] = np.array([reading.nu[5]])
         return obs
 
     def get_reward(self, physics):
@@ -321,13 +350,23 @@ class PitchStep(PetrelTask):
 
 # --------------------------------------------------------------------------- turning tasks
 class _TurningTask(PetrelTask):
-    """Shared by the helices and the turning circle: an on-line turn estimator."""
+    """Shared by the helices and the turning circle: an on-line turn estimator.
+
+    ``estimator`` takes the true state after every step: the reward and the baselines'
+    metrics judge the turn by it. ``observed_estimator`` gives the observations: the same
+    estimator with ``sensors="true"``; with ``sensors="realistic"`` one fed from each
+    observation's readings (:meth:`Reading.turn
+    <petrel_mj.tasks.navigation.Reading.turn>`).
+    """
 
     estimator_tau = 60.0
     option_ranges = {"target_diameter": DIAMETER_RANGE}
 
     def reset_task_state(self, physics):
         self.estimator = TurnEstimator(tau=self.estimator_tau)
+        self.observed_estimator = (TurnEstimator(tau=self.estimator_tau)
+                                   if self.config["sensors"] == "realistic" else self.estimator)
+        self._observed_time = None  # s: the time of the last observation it took
         target = self.config["target_diameter"]
         if target is None:
             target = self.random.uniform(*self.target_range)
@@ -337,9 +376,15 @@ class _TurningTask(PetrelTask):
         self.estimator.update(physics, self.control_timestep)
 
     def get_observation(self, physics):
-        obs = self.common_observations(physics)
-        est = self.estimator
-        obs["turn_rate"] = np.array([TurnEstimator.instant(physics)[0]])
+        obs, reading = self.observe(physics)
+        turn = reading.turn()
+        est = self.observed_estimator
+        if est is not self.estimator:  # realistic sensors: the estimate of the readings
+            t = float(physics.data.time)
+            if self._observed_time is not None and t > self._observed_time:
+                est.update_from(*turn, t - self._observed_time)
+            self._observed_time = t
+        obs["turn_rate"] = np.array([turn[0]])
         obs["turning_diameter"] = np.array([est.diameter])
         obs["rise_per_turn"] = np.array([est.rise_per_turn])
         obs["diameter_error"] = np.array([(est.diameter - self.target_diameter) / self.target_diameter])
@@ -417,9 +462,9 @@ class Profile(PetrelTask):
         _below_surface(self, "bottom")
 
     def get_observation(self, physics):
-        obs = self.common_observations(physics)
-        obs["vertical_speed"] = np.array([physics.earth_velocity()[1]])
-        obs["depth_to_bottom"] = np.array([self.config["bottom"] - physics.depth()])
+        obs, reading = self.observe(physics)
+        obs["vertical_speed"] = np.array([reading.earth_velocity()[1]])
+        obs["depth_to_bottom"] = np.array([self.config["bottom"] - reading.depth])
         return obs
 
     def get_reward(self, physics):
@@ -459,9 +504,9 @@ class DepthHold(PetrelTask):
         return self.random.uniform(0.8, 1.0)
 
     def get_observation(self, physics):
-        obs = self.common_observations(physics)
-        obs["depth_error"] = np.array([physics.depth() - self.config["target_depth"]])
-        obs["vertical_speed"] = np.array([physics.earth_velocity()[1]])
+        obs, reading = self.observe(physics)
+        obs["depth_error"] = np.array([reading.depth - self.config["target_depth"]])
+        obs["vertical_speed"] = np.array([reading.earth_velocity()[1]])
         return obs
 
     def get_reward(self, physics):
@@ -508,9 +553,17 @@ class Waypoint(PetrelTask):
         a, b = self.path[0], self.path[1]
         return math.atan2(b[1] - a[1], b[0] - a[0]) + self.random.uniform(-0.5, 0.5)
 
+    def reset_task_state(self, physics):
+        self.navigation = DeadReckoning()  # the launch point of every task, the origin
+
     def path_errors(self, physics):
-        """(cross-track error m, left positive; distance to B m; leg angle rad) on the nearest leg."""
-        p = horizontal(physics.position())
+        """(cross-track error m, left positive; distance to B m; leg angle rad) on the nearest
+        leg, of the true position."""
+        return self.path_errors_at(horizontal(physics.position()))
+
+    def path_errors_at(self, p):
+        """:meth:`path_errors` of the plan-view position ``p`` (x, y), m."""
+        p = np.asarray(p, dtype=float)
         best = None
         for a, b in zip(self.path[:-1], self.path[1:]):
             d = b - a
@@ -523,9 +576,9 @@ class Waypoint(PetrelTask):
         return best[1], float(np.linalg.norm(self.path[-1] - p)), best[2]
 
     def get_observation(self, physics):
-        obs = self.common_observations(physics)
-        e, to_b, leg = self.path_errors(physics)
-        heading_error = wrap_angle(leg - physics.heading())
+        obs, reading = self.observe(physics)
+        e, to_b, leg = self.path_errors_at(self.observed_position(physics, obs))
+        heading_error = wrap_angle(leg - reading.heading)
         obs["cross_track"] = np.array([e])
         obs["distance_to_b"] = np.array([to_b])
         obs["leg_heading_error"] = np.array([math.cos(heading_error), math.sin(heading_error)])
@@ -568,16 +621,22 @@ class ModeSwitch(PetrelTask):
         self.leg = 0
         self.leg_start = horizontal(physics.position())
         self._leg_rewards = [[], [], []]
+        self.navigation = DeadReckoning()  # the launch point, the origin
+        self._observed_leg_start = None  # the observed position where leg 1 began
 
     def leg_progress(self, physics) -> float:
-        """Continuous mission progress: leg index plus the fraction of the leg done."""
-        depth = physics.depth()
+        """Continuous mission progress: leg index plus the fraction of the leg done (true
+        state)."""
+        return self._progress(physics.depth(), horizontal(physics.position()), self.leg_start)
+
+    def _progress(self, depth, position, leg_start) -> float:
+        """:meth:`leg_progress` at ``depth`` (m) and plan-view ``position``, leg 1 having
+        begun at ``leg_start``."""
         goal = self.config["glide_depth"]
         if self.leg == 0:
             frac = depth / goal
         elif self.leg == 1:
-            frac = np.linalg.norm(horizontal(physics.position()) - self.leg_start) / \
-                self.config["leg_length"]
+            frac = np.linalg.norm(position - leg_start) / self.config["leg_length"]
         else:
             frac = 1.0 - depth / goal
         return self.leg + float(np.clip(frac, 0.0, 1.0))
@@ -595,10 +654,17 @@ class ModeSwitch(PetrelTask):
         return [float(np.mean(r)) if r else 0.0 for r in self._leg_rewards]
 
     def get_observation(self, physics):
-        obs = self.common_observations(physics)
-        obs["leg_progress"] = np.array([self.leg_progress(physics)])
-        obs["vertical_speed"] = np.array([physics.earth_velocity()[1]])
-        obs["depth_error"] = np.array([physics.depth() - self.config["glide_depth"]])
+        obs, reading = self.observe(physics)
+        position = self.observed_position(physics, obs)
+        if self.config["sensors"] == "realistic":
+            if self.leg >= 1 and self._observed_leg_start is None:
+                self._observed_leg_start = position  # the first observation of leg 1
+            leg_start = self._observed_leg_start
+        else:
+            leg_start = self.leg_start
+        obs["leg_progress"] = np.array([self._progress(reading.depth, position, leg_start)])
+        obs["vertical_speed"] = np.array([reading.earth_velocity()[1]])
+        obs["depth_error"] = np.array([reading.depth - self.config["glide_depth"]])
         return obs
 
     def get_reward(self, physics):
