@@ -58,13 +58,14 @@ Observations, after the common ones (:meth:`PetrelTask.common_observations`):
 
 With ``sensors="true"`` these are the true state (position, heading, the current from
 ``physics.water_velocity()``). With ``sensors="realistic"``, ``waypoint_distance``,
-``waypoint_bearing`` and ``current`` come from the sensors (:class:`DeadReckoning`): the
-position is the last GPS fix plus the DVL's velocity (rotated with the AHRS attitude)
-integrated since, plus the depth-averaged current estimated from the last two fixes
-between which the vehicle dived (0 until the first such pair); the heading is the AHRS's.
-``energy`` (a coulomb counter reads it well), ``leg`` and ``surfaced`` (the mission's
-bookkeeping, a surface switch) are the true state in both, and so are the reward and the
-termination.
+``waypoint_bearing``, ``current`` and the fraction of ``leg`` come from the sensors
+(:class:`~petrel_mj.tasks.navigation.DeadReckoning`): the position is the last GPS fix plus
+the DVL's velocity (rotated with the AHRS attitude) integrated since, plus the
+depth-averaged current estimated from the last two fixes between which the vehicle dived
+(0 until the first such pair); the heading is the AHRS's. ``energy`` (a coulomb counter
+reads it well), the index of ``leg`` (the mission's count of the waypoints reached) and
+``surfaced`` (a surface switch) are the true state in both. The reward and the termination
+judge the episode and use the true state in both.
 
 The module registers the task in :data:`petrel_mj.tasks.suite.SUITE` (tags hybrid, ocean)
 and its class in :data:`~petrel_mj.tasks.suite.TASK_CLASSES` when ``petrel_mj.tasks`` is
@@ -78,7 +79,7 @@ import numpy as np
 
 from petrel_mj.environment import Current, Environment
 from petrel_mj.params import CONTROL_NAMES
-from petrel_mj.tasks.navigation import DeadReckoning
+from petrel_mj.tasks.navigation import DeadReckoning, Reading
 from petrel_mj.tasks.sensors import SURFACE_DEPTH
 from petrel_mj.tasks.suite import (SUITE, TASK_CLASSES, PetrelTask, _environment, _vehicle,
                                    horizontal, wrap_angle)
@@ -262,8 +263,7 @@ class Transit(PetrelTask):
         if self.config["sensors"] == "realistic":
             self.navigation.update(float(physics.data.time), obs)
             position = self.navigation.position
-            c, s = obs["heading"]
-            heading = math.atan2(s, c)
+            heading = Reading(obs).heading
             current = self.navigation.current
         else:
             position = horizontal(physics.position())
@@ -277,8 +277,9 @@ class Transit(PetrelTask):
         obs["energy"] = np.array([float(physics.meter.energy)])
         if self.reached:
             leg = float(len(self.waypoints))
-        else:
-            done = 1.0 - self._distance(physics, self.leg) / max(self.leg_lengths[self.leg], 1e-9)
+        else:  # the index is the task's count; the fraction is the observed distance's
+            distance = float(obs["waypoint_distance"][0])
+            done = 1.0 - distance / max(self.leg_lengths[self.leg], 1e-9)
             leg = self.leg + float(np.clip(done, 0.0, 1.0 - 1e-9))
         obs["leg"] = np.array([leg])
         obs["surfaced"] = np.array([1.0 if physics.depth() <= SURFACE_DEPTH else 0.0])
