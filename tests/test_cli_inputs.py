@@ -5,6 +5,7 @@ traceback, and no file (nor temporary file) left behind; nothing long runs first
 from __future__ import annotations
 
 import errno
+import importlib
 import math
 import os
 import tempfile
@@ -46,6 +47,8 @@ def _no_simulation(monkeypatch):
     def refuse(*args, **kwargs):
         raise AssertionError("a simulation was started for a run that should be refused")
 
+    # the study spec reads simulate's signature when first imported: import it before
+    importlib.import_module("petrel_mj.studies.spec")
     monkeypatch.setattr(experiments, "simulate", refuse)
 
 
