@@ -19,6 +19,10 @@ from petrel_mj.errors import HookError, ParameterError
 from petrel_mj.hydro.environment import E_G
 
 HELIX = {"dB": 7.0, "dlp": 0.1, "delta_v": 0.7}
+
+# numba reports the force code's exception as "Exception ignored", which pytest collects as
+# an unraisable-exception warning: here the exception is what the tests provoke
+pytestmark = pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
 KIND = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
