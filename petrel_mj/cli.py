@@ -820,6 +820,24 @@ def cmd_calibrate(args) -> int:
     return 0
 
 
+def _grab_drawn_window(timeout: float = 60.0):
+    """The X display as a PIL image once the viewer's window has drawn on it: the viewer
+    draws on its own thread, and a software GL's first frames can take seconds, so the
+    display is grabbed again until it holds more than one colour (an undrawn screen is one
+    colour), for at most ``timeout`` s; then the last grab."""
+    import time
+
+    from PIL import ImageGrab
+
+    deadline = time.monotonic() + timeout
+    while True:
+        time.sleep(0.5)  # and the frame after the last sync
+        image = ImageGrab.grab(xdisplay=os.environ.get("DISPLAY"))
+        lo, hi = zip(*image.convert("RGB").getextrema())
+        if lo != hi or time.monotonic() > deadline:
+            return image
+
+
 def cmd_view(args) -> int:
     """The interactive MuJoCo viewer with the hydrodynamics hook; needs a display.
 
@@ -873,10 +891,7 @@ def cmd_view(args) -> int:
                 time.sleep(ahead)
         if screenshot is not None:
             viewer.sync()
-            time.sleep(0.5)  # let the window draw its last frame
-            from PIL import ImageGrab
-
-            image = ImageGrab.grab(xdisplay=os.environ.get("DISPLAY"))
+            image = _grab_drawn_window()
             with atomic_path(screenshot, suffix=".tmp.png") as tmp:
                 image.save(tmp, format="PNG")
     finally:

@@ -710,7 +710,9 @@ def test_dry_run_wraps_a_long_metric_list(monkeypatch, capsys, width):
     monkeypatch.setenv("COLUMNS", str(width))
     assert main([str(STUDIES / "transit_energy.yaml"), "--dry-run"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert width - 30 < max(len(line) for line in lines[:-1]) <= width  # the store's path aside
+    listed = [line for line in lines  # the lines naming the study's and store's paths aside
+              if not line.startswith(("study ", "  store: "))]
+    assert width - 30 < max(len(line) for line in listed) <= width
     start = next(k for k, line in enumerate(lines) if line.startswith("  metrics: "))
     block = " ".join(line.strip() for line in lines[start:-1])
     items = [f"{m.column} = {m.scenario}.{m.metric} [{m.unit}]" for m in study.metrics]
