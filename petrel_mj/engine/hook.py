@@ -779,8 +779,8 @@ def _still_water(block):
 
 
 # the copy for any block calls the one wrench compiled on its own (numba caches it on disk)
-# where the still copy inlines it: compiling the hook took 7.8 to 8.2 s (2026-12-21), against
-# 5.6 to 6.0 s for the single body before and 15.5 s with the wrench inlined in both copies
+# where the still copy inlines it: compiling the hook takes 7.8 to 8.2 s this way, against
+# 5.6 to 6.0 s for a single body and 15.5 s with the wrench inlined in both copies
 _ocean_wrench_called = njit(cache=True, nogil=True)(ocean_wrench.py_func)
 
 
