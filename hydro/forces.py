@@ -34,7 +34,7 @@ _JIT = dict(cache=True, nogil=True)
 
 # ---------------------------------------------------------------- inverse tangent and sine
 # The flow angles are the only transcendental functions of a hook call. libm's atan2 and asin
-# are calls into code far from the hook's (measured in situ on 2026-12-20, RK4: a fifth of the
+# are calls into code far from the hook's (measured in the hook with RK4: a fifth of the
 # hook's time for a tenth of its instructions), so the common cases are computed inline here
 # with Cephes' atan (S. L. Moshier, Cephes Math Library, atan.c: a rational minimax
 # approximation on three ranges, peak relative error 1.8e-16 in IEEE double), within 2 ulps
